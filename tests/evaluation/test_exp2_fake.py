@@ -54,3 +54,25 @@ def test_parallel_workers_give_the_same_results():
     two, _ = run_exp2(cfg, TouchPolicyFactory(), FakeSlotWorldFactory(), workers=2, progress=False)
     strip = lambda rs: [{k: v for k, v in r.row().items() if k != "inference_mean_s"} for r in rs]  # noqa: E731
     assert strip(one) == strip(two)
+
+
+def test_rollout_feeds_the_policy_the_imu_window_it_was_trained_on():
+    from types import SimpleNamespace
+
+    from trantac.evaluation.protocol import RolloutSpec
+    from trantac.evaluation.rollout import run_rollout
+
+    from .fakes import FakeSlotWorld, TouchPolicy
+
+    class LongWindow(TouchPolicy):
+        config = SimpleNamespace(imu_window=300, uses_vision=False)
+        seen: set = set()
+
+        def observe(self, obs):
+            self.seen.add(obs["observation.imu.left"].shape)
+            super().observe(obs)
+
+    pol = LongWindow()
+    cfg = Exp2Config(objects=("prism40",), deltas_mm=(1.0,), rollouts_per_cell=1, max_duration_s=0.5)
+    run_rollout(FakeSlotWorld(), pol, RolloutSpec("prism40", 1.0, "+x", 0, cfg.seed_base), cfg)
+    assert pol.seen == {(300, 6)}

@@ -47,3 +47,56 @@ def test_ee_frame_makes_the_correction_independent_of_yaw():
     action = torch.zeros(1, 16, 10, dtype=torch.float64)
     action[0, :, :3] = torch.tensor(target)
     np.testing.assert_allclose(model.to_model_actions(action, _pose(0.6))[0, 1:, :3].numpy(), 0, atol=1e-12)
+
+
+def _valid_actions(rng, n=16) -> torch.Tensor:
+    rows = []
+    for _ in range(n):
+        q = rng.normal(size=4)
+        rows.append(np.concatenate([rng.normal(size=3), geo.quat_to_rot6d(q / np.linalg.norm(q)), [0.02]]))
+    return torch.tensor(np.array(rows), dtype=torch.float64)[None]
+
+
+@pytest.mark.parametrize("ee_frame", [False, True])
+def test_relative_rotation_round_trips_and_holding_is_the_identity(ee_frame):
+    cfg = make_config("proprio", "cpu", ee_frame=ee_frame, incremental_position=ee_frame, relative_rotation=True)
+    model = DiffusionPolicy(cfg)
+    pose = _pose(0.5)
+    action = _valid_actions(np.random.default_rng(1))
+    back = model.from_model_actions(model.to_model_actions(action, pose), pose)
+    torch.testing.assert_close(back, action, rtol=0, atol=1e-12)
+    # the demonstrations' "keep the hand's rotation": whatever the yaw, the model sees identity
+    for yaw in (-0.6, 0.0, 0.6):
+        p = _pose(yaw)
+        hold = action.clone()
+        hold[..., 3:9] = p[:, -1:, 3:9]
+        rel = model.to_model_actions(hold, p)[0, :, 3:9].numpy()
+        np.testing.assert_allclose(rel, np.tile([1, 0, 0, 0, 1, 0], (16, 1)), atol=1e-12)
+
+
+def test_lateral_history_false_hides_only_the_sideways_motion():
+    pose = _pose(0.3).clone()
+    pose[0, 0, :3] += torch.tensor([1e-3, -2e-3, 0.5e-3], dtype=torch.float64)  # the older step
+    shown = DiffusionPolicy(make_config("proprio", "cpu", ee_frame=True)).to_model_pose(pose)
+    hidden = DiffusionPolicy(make_config("proprio", "cpu", ee_frame=True, lateral_history=False)).to_model_pose(pose)
+    assert shown[0, 0, :2].abs().max() > 5e-4  # the motion is visible by default
+    np.testing.assert_allclose(hidden[0, :, :2].numpy(), 0.0)
+    torch.testing.assert_close(hidden[..., 2:], shown[..., 2:])  # approach axis and rotation kept
+    with pytest.raises(ValueError, match="lateral_history"):
+        make_config("proprio", "cpu", relative_pose_xy=False, lateral_history=False)
+
+
+def test_imu_baseline_removes_a_constant_bias_and_keeps_changes():
+    cfg = make_config("tactile", "cpu", imu_window=40, imu_patch=4, imu_baseline=10)
+    model = DiffusionPolicy(cfg)
+    rng = np.random.default_rng(0)
+    w = torch.tensor(rng.normal(size=(1, 2, 40, 6)))
+    bias = torch.tensor([0.05, -9.8, 0.02, 0.004, -0.003, 0.001], dtype=torch.float64)
+    torch.testing.assert_close(model.to_model_imu(w + bias), model.to_model_imu(w))
+    step = w.clone()
+    step[..., 20:, 0] += 1.0  # a touch: a change after the baseline part survives
+    assert (model.to_model_imu(step) - model.to_model_imu(w))[..., 20:, 0].min() > 0.99
+    off = DiffusionPolicy(make_config("tactile", "cpu", imu_window=40, imu_patch=4))
+    torch.testing.assert_close(off.to_model_imu(w + bias), w + bias)
+    with pytest.raises(ValueError, match="imu_baseline"):
+        make_config("tactile", "cpu", imu_window=40, imu_patch=4, imu_baseline=40)

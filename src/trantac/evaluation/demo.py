@@ -103,11 +103,23 @@ def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=p
 
     t = time.perf_counter()
     echo("[2/4] training the tactile policy (cpu preset)")
-    tactile = train_stage(out / "demos.zarr", out / "tactile", "tactile", cfg.train_steps, cfg.seed, progress)
     proprio = None
-    if cfg.controls == "all":
-        echo("      training the proprio control (ee pose only, no touch)")
-        proprio = train_stage(out / "demos.zarr", out / "proprio", "proprio", cfg.train_steps, cfg.seed, progress)
+    if cfg.controls == "all" and cfg.workers > 1:
+        # Each trainer runs on one core (TrainConfig.num_threads), so the control trains
+        # beside the main policy in a second process at almost no extra wall time.
+        echo("      and, beside it, the proprio control (ee pose only, no touch)")
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn")) as pool:
+            jobs = {v: pool.submit(train_stage, out / "demos.zarr", out / v, v, cfg.train_steps, cfg.seed,
+                                   progress and v == "tactile") for v in ("tactile", "proprio")}
+            tactile, proprio = jobs["tactile"].result(), jobs["proprio"].result()
+    else:
+        tactile = train_stage(out / "demos.zarr", out / "tactile", "tactile", cfg.train_steps, cfg.seed, progress)
+        if cfg.controls == "all":
+            echo("      training the proprio control (ee pose only, no touch)")
+            proprio = train_stage(out / "demos.zarr", out / "proprio", "proprio", cfg.train_steps, cfg.seed, progress)
     times["train_s"] = time.perf_counter() - t
 
     t = time.perf_counter()

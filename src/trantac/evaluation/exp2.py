@@ -27,12 +27,14 @@ class PretrainedPolicy:
     zero_imu: bool = False  # the touch control: IMU inputs zeroed at test time
     num_inference_steps: int | None = None
     sampler: str | None = None
+    fixed_noise: bool = True  # see PolicyRunner
 
     def __call__(self) -> PolicyLike:
         from trantac.policy.runner import PolicyRunner
 
         return PolicyRunner.from_pretrained(self.path, sampler=self.sampler,
-                                            num_inference_steps=self.num_inference_steps)
+                                            num_inference_steps=self.num_inference_steps,
+                                            fixed_noise=self.fixed_noise)
 
     def describe(self) -> dict:
         from trantac.policy.pretrained import load_config

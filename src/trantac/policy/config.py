@@ -78,6 +78,21 @@ class PolicyConfig:
     # first are modelled with the finest resolution; offsets grow along the chunk to
     # several mm, and a normaliser shared by the rows left the first ones biased.
     incremental_position: bool = False
+    # Model the action's rotation relative to the latest observed end-effector rotation
+    # (R_latest^T R_target, as rot6d) instead of absolute. The slot's yaw, and so the
+    # absolute rotation, differs per episode (+-0.6 rad) while the demonstrations never
+    # turn the hand: absolute rot6d under a normaliser spanning that range came out a few
+    # degrees off at every call, and since each call starts from where the last one left
+    # the hand, the errors added up (20 degrees of roll in an 8 s rollout). Relative to
+    # the latest rotation "hold it" is the identity, which the head reproduces exactly.
+    relative_rotation: bool = False
+    # Show the policy the lateral (gripper x, y with ee_frame; world x, y otherwise) motion
+    # of its observation steps. Hiding it (False) removes a shortcut: with the motion in
+    # view, "keep doing what the last frames did" predicts most training actions, so the
+    # network learns to continue any motion, its own drift included, instead of reading the
+    # touch (the copycat problem of behaviour cloning with proprioceptive history). The
+    # motion along the approach axis (descending or stopped by the board) stays visible.
+    lateral_history: bool = True
     image_shape: tuple[int, int, int] = (3, 96, 96)  # (C, H, W)
     # IMU encoder: a per-sample (or per-patch) linear map to imu_dim, then a transformer
     # over the window. imu_patch=1 is the paper's per-sample projection; a patch of p
@@ -87,6 +102,12 @@ class PolicyConfig:
     imu_heads: int = 4
     imu_ff: int = 128
     imu_patch: int = 1
+    # Subtract, per channel, the mean of each window's oldest `imu_baseline` samples
+    # before normalising (0: off). What a touch changes is the signal relative to just
+    # before it; the absolute reading also carries each chip's bias (+-0.05 m/s^2 here,
+    # as large as a touch's static part) and gravity, which 40 demonstrations cannot
+    # teach the network to ignore. Needs a window that reaches back before the touch.
+    imu_baseline: int = 0
     # Normalised IMU values pass through asinh so that a contact transient many standard
     # deviations above the sensor noise keeps its sign and shape without saturating.
     imu_asinh: bool = True
@@ -146,10 +167,14 @@ class PolicyConfig:
             raise ValueError(f"kernel_size must be odd (same padding), got {self.kernel_size}")
         if self.imu_dim % self.imu_heads or self.fusion_dim % self.fusion_heads:
             raise ValueError("imu_dim and fusion_dim must be divisible by their head counts")
+        if not 0 <= self.imu_baseline < self.imu_window:
+            raise ValueError(f"imu_baseline must be in [0, imu_window), got {self.imu_baseline}")
         if self.imu_patch > self.imu_window:
             raise ValueError(f"imu_patch {self.imu_patch} exceeds imu_window {self.imu_window}")
         if self.num_inference_steps > self.num_train_timesteps:
             raise ValueError("num_inference_steps cannot exceed num_train_timesteps")
+        if not self.lateral_history and not self.relative_pose_xy:
+            raise ValueError("lateral_history=False needs relative_pose_xy=True (it hides the relative motion)")
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
 

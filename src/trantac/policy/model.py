@@ -127,7 +127,7 @@ class DiffusionPolicy(nn.Module):
             img = self._check(obs, IMAGE_KEY, cfg.image_shape)
             parts.append(self.vision(img.flatten(0, 1)).view(b, to, 1, -1))
         if cfg.uses_imu:
-            w = [self._check(obs, k, (cfg.imu_window, cfg.imu_channels)) for k in IMU_KEYS]
+            w = [self.to_model_imu(self._check(obs, k, (cfg.imu_window, cfg.imu_channels))) for k in IMU_KEYS]
             x = torch.stack([self.normalizer.normalize(k, v) for k, v in zip(IMU_KEYS, w)], dim=2)
             if cfg.imu_asinh:
                 x = torch.asinh(x)
@@ -199,10 +199,15 @@ class DiffusionPolicy(nn.Module):
     # ---------------------------------------------------------------- action frame
     def to_model_actions(self, action: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
         """Absolute targets (B, Ta, A), poses (B, To, 9) -> what the head models: with
-        `relative_position`, positions minus the latest observed position."""
-        if not self.config.relative_position:
-            return action
+        `relative_position`, positions minus the latest observed position; with
+        `relative_rotation`, rotations relative to the latest observed rotation."""
         out = action.clone()
+        if self.config.relative_rotation:  # R_latest^T R_target, (B, Ta, 3, 3) -> rot6d
+            r0 = _rot6d_to_matrix(pose[:, -1, 3:9]).to(action.dtype)
+            rel = torch.einsum("bji,btjk->btik", r0, _rot6d_to_matrix(action[..., 3:9]))
+            out[..., 3:9] = torch.cat([rel[..., :, 0], rel[..., :, 1]], dim=-1)
+        if not self.config.relative_position:
+            return out
         delta = out[..., :3] - pose[:, -1:, :3].to(action.dtype)
         if self.config.ee_frame:  # R^T delta: world -> latest end-effector frame
             delta = torch.einsum("bij,bti->btj", _rot6d_to_matrix(pose[:, -1, 3:9]).to(action.dtype), delta)
@@ -212,9 +217,13 @@ class DiffusionPolicy(nn.Module):
         return out
 
     def from_model_actions(self, action: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
-        if not self.config.relative_position:
-            return action
         out = action.clone()
+        if self.config.relative_rotation:  # R_latest R_rel -> absolute rot6d
+            r0 = _rot6d_to_matrix(pose[:, -1, 3:9]).to(action.dtype)
+            rot = torch.einsum("bij,btjk->btik", r0, _rot6d_to_matrix(action[..., 3:9]))
+            out[..., 3:9] = torch.cat([rot[..., :, 0], rot[..., :, 1]], dim=-1)
+        if not self.config.relative_position:
+            return out
         delta = out[..., :3]
         if self.config.incremental_position:
             delta = torch.cumsum(delta, dim=1)
@@ -237,7 +246,24 @@ class DiffusionPolicy(nn.Module):
             out[..., :3] = delta
         else:
             out[..., :2] -= pose[:, -1:, :2]
+        if not self.config.lateral_history:
+            out[..., :2] = 0.0
         return out
+
+    def to_model_imu(self, window: torch.Tensor) -> torch.Tensor:
+        """(..., W, C) IMU windows in SI -> what the encoder normalises: with
+        `imu_baseline` b > 0, each window minus the mean of its oldest b samples."""
+        b = self.config.imu_baseline
+        if b <= 0:
+            return window
+        return window - window[..., :b, :].mean(dim=-2, keepdim=True)
+
+    def imu_stats(self, windows: torch.Tensor) -> dict[str, np.ndarray]:
+        """Per-channel statistics of the encoder's IMU input over (N, To, W, C) windows
+        (only needed with `imu_baseline`; otherwise the dataset's sample statistics hold)."""
+        x = self.to_model_imu(windows.double()).reshape(-1, windows.shape[-1])
+        return {"mean": x.mean(0).numpy(), "std": x.std(0, unbiased=False).numpy(),
+                "min": x.min(0).values.numpy(), "max": x.max(0).values.numpy()}
 
     def pose_stats(self, poses: torch.Tensor) -> dict[str, np.ndarray]:
         """Statistics of the conditioning pose over (N, To, 9) sample poses."""
@@ -254,7 +280,7 @@ class DiffusionPolicy(nn.Module):
 
 
 def _rot6d_to_matrix(d6: torch.Tensor) -> torch.Tensor:
-    """(B, 6) rot6d (first two columns, as trantac.sim.geometry) -> (B, 3, 3), Gram-Schmidt."""
+    """(..., 6) rot6d (first two columns, as trantac.sim.geometry) -> (..., 3, 3), Gram-Schmidt."""
     a1, a2 = d6[..., :3], d6[..., 3:6]
     b1 = F.normalize(a1, dim=-1)
     b2 = F.normalize(a2 - (b1 * a2).sum(-1, keepdim=True) * b1, dim=-1)

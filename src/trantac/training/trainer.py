@@ -19,7 +19,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from trantac.policy.config import ACTION_KEY, POSE_KEY, PolicyConfig
+from trantac.policy.config import ACTION_KEY, IMU_KEYS, POSE_KEY, PolicyConfig
 from trantac.policy.model import DiffusionPolicy, count_parameters
 from trantac.policy.pretrained import save_pretrained
 from trantac.training import distributed as dist_util
@@ -75,6 +75,10 @@ class Trainer:
         # statistics the dataset cannot know: take them from the samples themselves.
         stats[ACTION_KEY] = self.policy.action_stats(self.cache.data[ACTION_KEY], self.cache.data[POSE_KEY])
         stats[POSE_KEY] = self.policy.pose_stats(self.cache.data[POSE_KEY])
+        if policy_config.uses_imu and policy_config.imu_baseline > 0:
+            # baseline-subtracted windows have their own spread (the dataset's is of raw samples)
+            for key in IMU_KEYS:
+                stats[key] = self.policy.imu_stats(self.cache.data[key])
         self.policy.normalizer.fit(stats)
         self.opt = torch.optim.AdamW(self.policy.parameters(), lr=train_config.lr,
                                      betas=train_config.betas, weight_decay=train_config.weight_decay)
