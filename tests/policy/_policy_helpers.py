@@ -11,7 +11,12 @@ torch.set_num_threads(1)
 
 TINY = dict(down_dims=(16, 32), n_groups=4, step_embed_dim=16, imu_dim=16, imu_heads=2, imu_ff=32,
             imu_layers=1, imu_patch=8, vision_dim=16, vision_width=8, force_dim=16, fusion_dim=16,
-            fusion_heads=2, obs_feature_dim=32, image_shape=(3, 32, 32))
+            fusion_heads=2, obs_feature_dim=32, image_shape=(3, 32, 32),
+            # These tests (and the golden values) exercise the machinery in the original world
+            # frame with one-frame IMU windows; the presets' frames are tested in
+            # test_action_frames.py.
+            ee_frame=False, incremental_position=False, relative_rotation=False, lateral_history=True,
+            imu_window=146)
 
 
 def tiny_config(variant: str = "trantac", **kw):

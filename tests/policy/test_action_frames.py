@@ -21,7 +21,8 @@ def _pose(yaw: float, pos=(0.1, -0.2, 0.05)) -> torch.Tensor:
 @pytest.mark.parametrize("incremental", [False, True])
 def test_model_action_frames_round_trip(ee_frame, incremental):
     torch.manual_seed(0)
-    cfg = make_config("proprio", "cpu", ee_frame=ee_frame, incremental_position=incremental)
+    # random rows are not rotations: this test is about the position frames only
+    cfg = make_config("proprio", "cpu", ee_frame=ee_frame, incremental_position=incremental, relative_rotation=False)
     model = DiffusionPolicy(cfg)
     pose = _pose(0.4)
     action = torch.randn(1, 16, 10, dtype=torch.float64)
@@ -77,7 +78,7 @@ def test_relative_rotation_round_trips_and_holding_is_the_identity(ee_frame):
 def test_lateral_history_false_hides_only_the_sideways_motion():
     pose = _pose(0.3).clone()
     pose[0, 0, :3] += torch.tensor([1e-3, -2e-3, 0.5e-3], dtype=torch.float64)  # the older step
-    shown = DiffusionPolicy(make_config("proprio", "cpu", ee_frame=True)).to_model_pose(pose)
+    shown = DiffusionPolicy(make_config("proprio", "cpu", ee_frame=True, lateral_history=True)).to_model_pose(pose)
     hidden = DiffusionPolicy(make_config("proprio", "cpu", ee_frame=True, lateral_history=False)).to_model_pose(pose)
     assert shown[0, 0, :2].abs().max() > 5e-4  # the motion is visible by default
     np.testing.assert_allclose(hidden[0, :, :2].numpy(), 0.0)

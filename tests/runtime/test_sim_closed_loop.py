@@ -72,7 +72,7 @@ def test_hostile_policy_never_exceeds_the_force_limit(world, obj, direction, del
              on_tick=lambda t, lp: peak.__setitem__(0, max(peak[0], world.contact_force())))
     limit = loop.cfg.admittance.force_limit_n
     assert peak[0] <= 1.10 * limit, f"contact force {peak[0]:.2f} N over the {limit} N limit"
-    assert world.contact_force() > 0.5 * limit  # still pressing near the 3 N setpoint: not vacuous
+    assert world.contact_force() > 0.5 * loop.cfg.admittance.setpoint_n  # still pressing: not vacuous
     assert loop.stats.max_force_n <= 1.10 * limit
 
 

@@ -20,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quick", action="store_true", help="reduced version (a few minutes)")
     p.add_argument("--workers", type=int, help="parallel rollout processes (default 2; quick 1)")
     p.add_argument("--controls", choices=["none", "zeroed", "all"], help="touch controls: IMU zeroed at "
-                   "test time (default), also a proprio policy trained without touch (all), or none")
+                   "test time (zeroed), also a proprio policy trained without touch (all: the full "
+                   "run's default; quick: zeroed), or none")
     p.add_argument("--train-steps", type=int, help="optimisation steps (default: the cpu preset's)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)

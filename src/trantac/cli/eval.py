@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--latency", default="0", help="inference latency charged to the simulated clock: "
                    "seconds, or 'measured' (default 0)")
     e.add_argument("--ensemble-m", type=float, default=None, help="temporal ensembling weight constant m "
-                   "(w_i = exp(-m i), i = 0 the oldest chunk; default 0.01 as ACT)")
+                   "(w_i = exp(-m i), i = 0 the oldest chunk; default -0.3: newest weighted most; ACT uses 0.01)")
     e.add_argument("--no-ensemble", action="store_true", help="execute the newest chunk only")
     e.add_argument("--interpolation", choices=["linear", "hold"], default="linear")
     e.add_argument("--inference-steps", type=int, help="diffusion sampler steps (default: the policy's)")

@@ -37,8 +37,12 @@ class DemonstratorConfig:
     approach_speed: tuple[float, float] = (3e-3, 6e-3)  # m/s: slow near the board, as people are
     slide_speed: tuple[float, float] = (3e-3, 6e-3)  # m/s
     insert_speed: tuple[float, float] = (6e-3, 10e-3)  # m/s
-    reaction_frames: tuple[int, int] = (1, 2)  # 42-83 ms at 24 Hz before the hand reacts
-    pause_frames: tuple[int, int] = (0, 4)  # hesitation before sliding / inserting
+    reaction_frames: tuple[int, int] = (1, 1)  # 42 ms at 24 Hz before the hand reacts
+    # Hesitation before sliding / inserting. Short on purpose: a policy decides from what
+    # is in its observation window, and with pauses of up to 4 frames (plus 2 of reaction)
+    # the touch that says which way to slide had left the window before the slide began,
+    # so the recorded direction did not follow from the recorded observations.
+    pause_frames: tuple[int, int] = (0, 1)
     # m, per axis, at the robot: a teleoperated arm low-passes a hand's tens of um to a
     # few. Measured: at 10-40 um the tremor's velocity at touch-down (up to 2.5 mm/s,
     # like the approach itself) scrambled the contact transient (direction decodable in

@@ -52,9 +52,10 @@ def quick_config() -> DemoConfig:
     return DemoConfig(episodes=8, train_steps=60, exp2=exp2, controls="zeroed", workers=1)
 
 
-def full_config(workers: int = 2, controls: str = "zeroed") -> DemoConfig:
-    """The issue's job: 40 demos, cpu preset, all 8 objects x 24 rollouts; the controls
-    on every object with one rollout per cell (12 per object) to stay within 30 minutes."""
+def full_config(workers: int = 2, controls: str = "all") -> DemoConfig:
+    """The issue's job: 40 demos, cpu preset, all 8 objects x 24 rollouts; both touch
+    controls (IMU zeroed at test time, and the proprio policy, trained beside the tactile
+    one) on every object with one rollout per cell (12 per object) to stay within 30 minutes."""
     ctrl = Exp2Config(rollouts_per_cell=1)
     return DemoConfig(workers=workers, controls=controls, control_exp2=ctrl)
 

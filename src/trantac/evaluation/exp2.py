@@ -27,7 +27,7 @@ class PretrainedPolicy:
     zero_imu: bool = False  # the touch control: IMU inputs zeroed at test time
     num_inference_steps: int | None = None
     sampler: str | None = None
-    fixed_noise: bool = True  # see PolicyRunner
+    fixed_noise: bool = False  # see PolicyRunner
 
     def __call__(self) -> PolicyLike:
         from trantac.policy.runner import PolicyRunner

@@ -228,15 +228,23 @@ class PolicyConfig:
         return dataclasses.replace(self, **changes)
 
 
-_PAPER = dict(
+# How both presets represent the task (measured in closed loop, docs/policy.md "Action
+# and conditioning frames"): positions as row-to-row steps in the end-effector frame,
+# rotations relative to the hand's, and no sideways motion in the conditioning.
+_FRAMES = dict(ee_frame=True, incremental_position=True, relative_rotation=True, lateral_history=False)
+_PAPER = dict(**_FRAMES,
     imu_dim=64, imu_layers=4, imu_heads=4, imu_ff=256, imu_patch=1,
     vision_backbone="resnet18", vision_dim=512, force_dim=512,
     fusion_dim=512, fusion_layers=2, fusion_heads=8, obs_feature_dim=512, dropout=0.1,
     down_dims=(256, 512, 1024), kernel_size=5, n_groups=8, step_embed_dim=128,
     image_shape=(3, 96, 96), sampler="ddim", num_inference_steps=16,
 )
-_CPU = dict(
-    imu_dim=64, imu_layers=2, imu_heads=4, imu_ff=128, imu_patch=8,
+# The cpu preset's IMU window reaches 5 frames (208 ms) back, in 20-sample patches: with
+# one frame (146 samples) the touch that decides the slide direction had left the window
+# by the time the slide began (3-4 frames later), and 40 demonstrations could not teach
+# the network to remember it through the pose alone.
+_CPU = dict(**_FRAMES, imu_window=730,
+    imu_dim=64, imu_layers=2, imu_heads=4, imu_ff=128, imu_patch=20,
     vision_backbone="small", vision_dim=64, vision_width=32, force_dim=64,
     fusion_dim=64, fusion_layers=1, fusion_heads=4, obs_feature_dim=128, dropout=0.0,
     down_dims=(48, 96), kernel_size=5, n_groups=8, step_embed_dim=64,

@@ -30,12 +30,15 @@ class PolicyRunner:
     def __init__(self, policy: DiffusionPolicy, sampler: str | None = None,
                  num_inference_steps: int | None = None, zero_imu: bool = False,
                  seed: int | None = 0, device: str | torch.device = "cpu", fast: bool = True,
-                 fixed_noise: bool = True) -> None:
+                 fixed_noise: bool = False) -> None:
         """fast: trace the U-Net for batch 1 (same numbers, about half the latency on CPU).
-        fixed_noise: start every chunk from the same seeded noise. DDIM is deterministic
-        given that noise, so the chunk becomes a smooth function of the observation and
-        consecutive chunks agree instead of jittering by the sampler's spread (which, at
-        24 Hz, shakes the gripper enough to swamp the IMU with its own vibration)."""
+        The sampler's generator is seeded at every reset(), so a rollout is reproducible.
+        fixed_noise: start every chunk from the same seeded noise instead of fresh noise.
+        DDIM is deterministic given that noise, so consecutive chunks agree, but whatever
+        way that one noise sample leans where the data are ambiguous, every call leans the
+        same way: in closed loop that became a steady drift to one side per rollout
+        (constant 4-6 mm/s runaways; prism40 7/24 with fixed noise, 10/24 with fresh noise,
+        same policy). Fresh noise lets the ensembling average such leanings out."""
         self.policy = policy.to(device).eval()
         if fast:
             self.policy.enable_fast_inference(1)
@@ -57,7 +60,7 @@ class PolicyRunner:
     def from_pretrained(cls, directory: str | Path, sampler: str | None = None,
                         num_inference_steps: int | None = None, zero_imu: bool = False,
                         seed: int | None = 0, device: str | torch.device = "cpu",
-                        use_ema: bool = True, fast: bool = True, fixed_noise: bool = True) -> PolicyRunner:
+                        use_ema: bool = True, fast: bool = True, fixed_noise: bool = False) -> PolicyRunner:
         policy = load_pretrained(directory, use_ema=use_ema, device=device)
         return cls(policy, sampler, num_inference_steps, zero_imu, seed, device, fast, fixed_noise)
 

@@ -40,10 +40,14 @@ import numpy as np
 @dataclass(frozen=True)
 class AdmittanceConfig:
     force_limit_n: float = 5.0  # N, the paper's safe threshold
-    # Regulate to 3 N once the force exceeds it: the demonstrator backs off above 3 N, so a
-    # policy imitating it never needs more, and a learned policy pressing at 3.75 N stored
-    # enough energy for impact spikes over 5.5 N when the object dropped off the rim.
-    setpoint_fraction: float = 0.6
+    # Regulate to 1.5 N once the force exceeds it. The demonstrations press at 0.6-1 N while
+    # sliding and insert under 2 N; a tactile policy does not see force, so how hard it
+    # presses is this loop's job. At a 3 N setpoint the learned policy pressed at 3 N, the
+    # object stuck to the board and the soft tips sheared instead of sliding, then let go
+    # in one jump past the opening (prism40: 4/24 inserted at 3 N, 7/24 at 1.5 N with the
+    # same policy; docs/BENCHMARKS.md). Earlier, at 3.75 N, the stored energy gave impact
+    # spikes over 5.5 N when the object dropped off the rim.
+    setpoint_fraction: float = 0.3
     kp: float = 2e-4  # m/N, proportional compliance
     ki: float = 0.08  # m/(N s): at 1 N over the setpoint the offset grows 8 cm/s
     max_offset_m: float = 0.05  # never back away more than this from the policy's target
