@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", default="trantac", choices=sorted(VARIANTS), help="variant (default trantac)")
     p.add_argument("--preset", default="cpu", choices=PRESETS, help="network size (default cpu)")
     p.add_argument("--out", required=True, help="output directory (policy, checkpoints, loss.png)")
-    p.add_argument("--steps", type=int, help="optimisation steps (preset default: cpu 3000)")
+    p.add_argument("--steps", type=int, help="optimisation steps (preset default: cpu 6000)")
     p.add_argument("--batch-size", type=int, help="global batch size (split over DDP processes)")
     p.add_argument("--lr", type=float, help="peak learning rate")
     p.add_argument("--seed", type=int, default=0)

@@ -239,12 +239,12 @@ _PAPER = dict(**_FRAMES,
     down_dims=(256, 512, 1024), kernel_size=5, n_groups=8, step_embed_dim=128,
     image_shape=(3, 96, 96), sampler="ddim", num_inference_steps=16,
 )
-# The cpu preset's IMU window reaches 5 frames (208 ms) back, in 20-sample patches: with
+# The cpu preset's IMU window reaches 5 frames (208 ms) back, in 40-sample patches: with
 # one frame (146 samples) the touch that decides the slide direction had left the window
 # by the time the slide began (3-4 frames later), and 40 demonstrations could not teach
 # the network to remember it through the pose alone.
 _CPU = dict(**_FRAMES, imu_window=730,
-    imu_dim=64, imu_layers=2, imu_heads=4, imu_ff=128, imu_patch=20,
+    imu_dim=64, imu_layers=2, imu_heads=4, imu_ff=128, imu_patch=40,
     vision_backbone="small", vision_dim=64, vision_width=32, force_dim=64,
     fusion_dim=64, fusion_layers=1, fusion_heads=4, obs_feature_dim=128, dropout=0.0,
     down_dims=(48, 96), kernel_size=5, n_groups=8, step_embed_dim=64,

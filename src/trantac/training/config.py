@@ -30,9 +30,20 @@ class TrainConfig:
     # (measured, docs/BENCHMARKS.md); to use two free cores run two DDP processes.
     num_threads: int = 1
     progress: bool = True
+    # IMU bias augmentation: add to every training sample's IMU windows a constant offset
+    # per tip and channel, drawn like a chip's turn-on bias (m/s^2 for the accelerometer,
+    # rad/s for the gyro; the LSM6DSR's typical 10 mg and 1 dps as 1 sigma). Each episode
+    # was recorded with one bias per chip, and with 10 demonstrations per direction the
+    # network learned to recognise the episode by its bias instead of the touch: 85 % of
+    # its slide directions agreed with the demonstration on training episodes and 47 % on
+    # new ones. (0, 0): off.
+    imu_bias_std: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         self.betas = tuple(float(b) for b in self.betas)
+        self.imu_bias_std = tuple(float(b) for b in self.imu_bias_std)
+        if len(self.imu_bias_std) != 2 or not all(b >= 0 for b in self.imu_bias_std):
+            raise ValueError(f"imu_bias_std must be two numbers >= 0, got {self.imu_bias_std}")
         for name in ("steps", "batch_size", "checkpoint_every", "keep_checkpoints", "log_every", "num_threads"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
@@ -50,6 +61,7 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
         out["betas"] = list(self.betas)
+        out["imu_bias_std"] = list(self.imu_bias_std)
         return out
 
     @classmethod
@@ -61,5 +73,8 @@ class TrainConfig:
 
 
 # Per policy preset: the paper network learns more slowly (Chi et al.'s 1e-4).
-TRAIN_PRESETS = {"cpu": {"lr": 3e-4, "batch_size": 64, "steps": 3000},
+# The cpu preset trains 6000 steps (the 40-sample IMU patches made a step half as costly
+# as 3000 steps of 20-sample patches) with the LSM6DSR's typical turn-on bias as augmentation:
+# 10 mg = 0.098 m/s^2 and 1 dps = 0.0175 rad/s (trantac.sensing.imu_model.IMUSpec).
+TRAIN_PRESETS = {"cpu": {"lr": 3e-4, "batch_size": 64, "steps": 6000, "imu_bias_std": (0.098, 0.0175)},
                  "paper": {"lr": 1e-4, "batch_size": 64, "steps": 50000, "warmup_steps": 500}}

@@ -139,7 +139,22 @@ class Trainer:
         noise, timesteps = self.sampler.noise(step)
         sl = slice(self.rank * self.local_batch, (self.rank + 1) * self.local_batch)
         batch = {k: v.to(self.device) for k, v in self.cache.batch(idx[sl]).items()}
+        self._augment_imu(batch, step, len(idx), sl)
         return batch, noise[sl].to(self.device), timesteps[sl].to(self.device)
+
+    def _augment_imu(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> None:
+        """Add a random chip bias to each sample's IMU windows (TrainConfig.imu_bias_std),
+        drawn for the global batch from (seed, step) so that it is the same under DDP and
+        after a resume."""
+        std = self.tcfg.imu_bias_std
+        if not self.pcfg.uses_imu or not any(std):
+            return
+        g = torch.Generator().manual_seed(self.tcfg.seed * 7_919 + step + 1)
+        scale = torch.tensor([std[0]] * 3 + [std[1]] * 3)
+        for key in IMU_KEYS:
+            bias = (torch.randn(n, 6, generator=g) * scale)[sl]
+            x = batch[key]
+            batch[key] = x + bias.to(x.device, x.dtype)[:, None, None, :]  # (B, To, W, 6)
 
     def train_step(self) -> float:
         step = self.step

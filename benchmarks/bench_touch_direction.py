@@ -1,0 +1,85 @@
+"""Does a tactile policy read the touch, or recognise the episode? Offline check of the
+slide direction on the frames where the demonstrator decides it.
+
+    .venv/bin/python benchmarks/bench_touch_direction.py --policy runs/demo/tactile \
+        --store runs/demo/demos.zarr [--store held_out.zarr] [--draws 4] [--json out.json]
+
+For every episode of each store, on the frames from the demonstrator's "contact" event to
+three frames after its "slide" event, the policy samples `--draws` chunks (DDIM, seeded);
+the mean lateral displacement of the last chunk row, in the end-effector frame, is
+compared with the demonstrator's recorded slide direction. A frame agrees when that
+displacement is over 0.3 mm and within 60 degrees of the direction. Run it on the
+training store and on a store collected with other seeds (`trantac collect --seed 5000
+--no-images --out held.zarr`): a policy that reads the touch agrees on both; one that
+memorised its 40 episodes agrees only on the first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import torch
+
+
+def agreement(policy, store: str, draws: int = 4) -> dict:
+    from trantac.data import WindowDataset
+    from trantac.data.reader import EpisodeReader
+    from trantac.sim import geometry as geo
+
+    cfg = policy.config
+    ds = WindowDataset(store, obs_horizon=cfg.obs_horizon, action_horizon=cfg.action_horizon,
+                       imu_window=cfg.imu_window, images=False)
+    where = {(int(ds.episodes[e].index), int(k)): i for i, (e, k) in enumerate(zip(ds._ep_of, ds._frame_of))}
+    reader = EpisodeReader(store)
+    ok = total = 0
+    for e in reader.indices:
+        ep = reader.load(e)
+        t0 = ep.frames["t"][0]
+        frame = {x["name"]: int(round((x["t"] - t0) * 24)) for x in ep.events if x["name"] in ("contact", "slide")}
+        slides = [x for x in ep.events if x["name"] == "slide"]
+        if "contact" not in frame or not slides:
+            continue
+        want = np.asarray(slides[0]["direction_gripper"][:2], float)
+        for k in range(frame["contact"], frame["slide"] + 3):
+            if (e, k) not in where:
+                continue
+            s = ds[where[(e, k)]]
+            batch = {key: torch.as_tensor(s[key])[None] for key in cfg.observation_keys}
+            pose = s["observation.state.ee_pose"][-1]
+            rot = geo.rot6d_to_mat(pose[3:9])
+            moves = []
+            with torch.no_grad():
+                for d in range(draws):
+                    chunk = policy.generate_actions(batch, generator=torch.Generator().manual_seed(d))[0].numpy()
+                    moves.append((rot.T @ (chunk[-1, :3] - pose[:3]))[:2])
+            v = np.mean(moves, axis=0)
+            n = float(np.linalg.norm(v))
+            ok += bool(n > 0.3e-3 and float(v @ want) > 0.5 * n)
+            total += 1
+    return {"store": store, "frames": total, "agree": ok, "agreement": ok / max(total, 1)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", required=True)
+    ap.add_argument("--store", action="append", required=True)
+    ap.add_argument("--draws", type=int, default=4)
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    from trantac.policy import load_pretrained
+
+    policy = load_pretrained(args.policy)
+    out = [agreement(policy, s, args.draws) for s in args.store]
+    for r in out:
+        print(f"{r['store']}: slide direction agrees on {r['agree']}/{r['frames']} touch frames "
+              f"({100 * r['agreement']:.0f} %)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"policy": args.policy, "results": out}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
