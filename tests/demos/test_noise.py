@@ -4,7 +4,7 @@ offset sideways in the board plane by a seeded, bounded, slowly varying amount."
 import numpy as np
 import pytest
 
-from trantac.demos.noise import ExecutionNoiseConfig, NoisyExecution, _rot6d_frame
+from trantac.demos.noise import ExecutionNoiseConfig, NoisyExecution
 from trantac.sim import geometry as geo
 
 
@@ -41,7 +41,7 @@ def _offsets(seed, n=4000, cfg=None):
         sent = agent.execute(label)
         np.testing.assert_array_equal(sent[3:], a[3:])  # rotation and gripper untouched
         out.append(sent[:3].astype(np.float64) - a[:3])
-    return np.array(out), _rot6d_frame(a[3:9])
+    return np.array(out), geo.rot6d_to_mat(a[3:9])
 
 
 def test_noise_is_lateral_seeded_and_has_the_configured_spread():

@@ -135,9 +135,15 @@ class WindowDataset:
         lengths = np.array([len(e.frame_t) for e in self.episodes])
         self._ep_of = np.repeat(np.arange(len(self.episodes)), lengths)
         self._frame_of = np.concatenate([np.arange(n) for n in lengths])
-        bad = {e.index: r for e in self.episodes for r in e.report.values() if not r.clean}
+        # Gaps and stale samples are faults; windows reaching back before the first sample
+        # are expected whenever the window is longer than the recording's lead-in (the
+        # cpu preset's 730-sample window at every episode start) and are padded.
+        bad = {e.index for e in self.episodes for r in e.report.values() if r.gaps or r.windows_stale}
         if bad:
             log.warning("%s: IMU timing irregularities in %d episode(s); see report()", path, len(bad))
+        short = sum(r.windows_short for e in self.episodes for r in e.report.values())
+        if short:
+            log.info("%s: %d tip-windows at episode starts padded with the earliest sample", path, short)
 
     def _cache(self, ep: Episode) -> _Cached:
         ft = ep.frames["t"]

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trantac.sim.geometry import rot6d_to_mat
+
 
 @dataclass(frozen=True)
 class ExecutionNoiseConfig:
@@ -34,14 +36,6 @@ class ExecutionNoiseConfig:
             raise ValueError(f"lateral_std must be >= 0 m, got {self.lateral_std}")
         if not (np.isfinite(self.tau_s) and self.tau_s > 0):
             raise ValueError(f"tau_s must be > 0 s, got {self.tau_s}")
-
-
-def _rot6d_frame(d6: np.ndarray) -> np.ndarray:
-    a, b = np.asarray(d6[:3], float), np.asarray(d6[3:6], float)
-    x = a / np.linalg.norm(a)
-    y = b - x * (x @ b)
-    y /= np.linalg.norm(y)
-    return np.stack([x, y, np.cross(x, y)], axis=1)
 
 
 class NoisyExecution:
@@ -89,7 +83,7 @@ class NoisyExecution:
         self._ou = a * self._ou + np.sqrt(2.0) * c.lateral_std * np.sqrt(1 - a * a) * self.rng.standard_normal(2)
         self.offset = a * self.offset + (1 - a) * self._ou
         out = np.array(action, dtype=np.float64)
-        R = _rot6d_frame(out[3:9])
+        R = rot6d_to_mat(out[3:9])  # columns: the gripper's axes in the world
         out[:3] += R[:, :2] @ self.offset
         return out.astype(np.float32)
 
