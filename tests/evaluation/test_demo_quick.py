@@ -1,7 +1,7 @@
 """CI smoke test of `trantac demo --quick`: the whole chain (collect -> train -> Experiment 2
 with the IMU-zeroed control -> results.json) through the CLI, in about a minute.
 
-The quick policy trains for 60 steps, so its success rates mean nothing; what is checked
+The quick policy trains for 250 steps, so its success rates mean nothing; what is checked
 is that every stage ran and that the results carry what the full demo reports."""
 
 import json
@@ -27,7 +27,7 @@ def test_demo_quick_end_to_end(tmp_path, monkeypatch):
         rows = json.loads((out / "exp2" / f"{run}.json").read_text())["rollouts"]
         assert len(rows) == 4 and all(r["policy_calls"] > 0 for r in rows)
         assert (out / "exp2" / f"{run}.csv").is_file()
-    assert res["max_contact_force_n"] > 0.0  # every rollout touched the board
+    assert res["max_contact_force_n"] > 0.0  # the policy reached the board
     assert set(res["goals"]) == {"trained_prism40", "unseen_average", "controls", "force_limit"}
     assert res["complete_protocol"] is False
     assert (out / "exp2" / "exp2.png").stat().st_size > 1000

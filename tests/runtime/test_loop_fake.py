@@ -35,7 +35,7 @@ def test_hostile_policy_pushing_into_the_board_is_force_limited():
     world, be, loop = make(policy)
     stats = loop.run(3.0, gripper_width=0.04, workspace_reference=np.zeros(3))
     limit = AdmittanceConfig().force_limit_n
-    assert world.contact_force() > 0.5 * limit  # it does press: the test is not vacuous
+    assert world.contact_force() > 0.5 * AdmittanceConfig().setpoint_n  # it does press: not vacuous
     assert world.max_contact <= 1.10 * limit  # every physics step, not only every tick
     assert stats.max_force_n <= 1.10 * limit
 

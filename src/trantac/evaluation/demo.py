@@ -49,7 +49,9 @@ def quick_config() -> DemoConfig:
     """A few minutes: 8 demos, a short training, 4 + 4 rollouts. Numbers are not meaningful;
     it shows (and CI checks) that the chain runs end to end."""
     exp2 = Exp2Config(objects=("prism40",), deltas_mm=(1.0,), rollouts_per_cell=1, max_duration_s=3.0)
-    return DemoConfig(episodes=8, train_steps=60, exp2=exp2, controls="zeroed", workers=1)
+    # 250 steps: with the presets' row-to-row steps, 60 steps left a policy that did not
+    # yet descend to the board within the 3 s rollouts, so the chain was not exercised
+    return DemoConfig(episodes=8, train_steps=250, exp2=exp2, controls="zeroed", workers=1)
 
 
 def full_config(workers: int = 2, controls: str = "all") -> DemoConfig:
