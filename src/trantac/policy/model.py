@@ -204,8 +204,7 @@ class DiffusionPolicy(nn.Module):
         out = action.clone()
         if self.config.relative_rotation:  # R_latest^T R_target, (B, Ta, 3, 3) -> rot6d
             r0 = _rot6d_to_matrix(pose[:, -1, 3:9]).to(action.dtype)
-            rel = torch.einsum("bji,btjk->btik", r0, _rot6d_to_matrix(action[..., 3:9]))
-            out[..., 3:9] = torch.cat([rel[..., :, 0], rel[..., :, 1]], dim=-1)
+            out[..., 3:9] = _matrix_to_rot6d(torch.einsum("bji,btjk->btik", r0, _rot6d_to_matrix(action[..., 3:9])))
         if not self.config.relative_position:
             return out
         delta = out[..., :3] - pose[:, -1:, :3].to(action.dtype)
@@ -220,8 +219,7 @@ class DiffusionPolicy(nn.Module):
         out = action.clone()
         if self.config.relative_rotation:  # R_latest R_rel -> absolute rot6d
             r0 = _rot6d_to_matrix(pose[:, -1, 3:9]).to(action.dtype)
-            rot = torch.einsum("bij,btjk->btik", r0, _rot6d_to_matrix(action[..., 3:9]))
-            out[..., 3:9] = torch.cat([rot[..., :, 0], rot[..., :, 1]], dim=-1)
+            out[..., 3:9] = _matrix_to_rot6d(torch.einsum("bij,btjk->btik", r0, _rot6d_to_matrix(action[..., 3:9])))
         if not self.config.relative_position:
             return out
         delta = out[..., :3]
@@ -261,22 +259,27 @@ class DiffusionPolicy(nn.Module):
     def imu_stats(self, windows: torch.Tensor) -> dict[str, np.ndarray]:
         """Per-channel statistics of the encoder's IMU input over (N, To, W, C) windows
         (only needed with `imu_baseline`; otherwise the dataset's sample statistics hold)."""
-        x = self.to_model_imu(windows.double()).reshape(-1, windows.shape[-1])
-        return {"mean": x.mean(0).numpy(), "std": x.std(0, unbiased=False).numpy(),
-                "min": x.min(0).values.numpy(), "max": x.max(0).values.numpy()}
+        return _moments(self.to_model_imu(windows.double()).reshape(-1, windows.shape[-1]))
 
     def pose_stats(self, poses: torch.Tensor) -> dict[str, np.ndarray]:
         """Statistics of the conditioning pose over (N, To, 9) sample poses."""
-        x = self.to_model_pose(poses.double()).reshape(-1, poses.shape[-1])
-        return {"mean": x.mean(0).numpy(), "std": x.std(0, unbiased=False).numpy(),
-                "min": x.min(0).values.numpy(), "max": x.max(0).values.numpy()}
+        return _moments(self.to_model_pose(poses.double()).reshape(-1, poses.shape[-1]))
 
     def action_stats(self, actions: torch.Tensor, poses: torch.Tensor) -> dict[str, np.ndarray]:
         """Statistics of the modelled actions over a dataset's samples: (N, Ta, A) absolute
         actions and (N, To, 9) poses -> {"mean", "std", "min", "max"} of shape (A,)."""
-        x = self.to_model_actions(actions.double(), poses.double()).reshape(-1, actions.shape[-1])
-        return {"mean": x.mean(0).numpy(), "std": x.std(0, unbiased=False).numpy(),
-                "min": x.min(0).values.numpy(), "max": x.max(0).values.numpy()}
+        return _moments(self.to_model_actions(actions.double(), poses.double()).reshape(-1, actions.shape[-1]))
+
+
+def _moments(x: torch.Tensor) -> dict[str, np.ndarray]:
+    """(N, D) -> per-column {"mean", "std", "min", "max"}, the normaliser's statistics."""
+    return {"mean": x.mean(0).numpy(), "std": x.std(0, unbiased=False).numpy(),
+            "min": x.min(0).values.numpy(), "max": x.max(0).values.numpy()}
+
+
+def _matrix_to_rot6d(m: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) -> (..., 6): the first two columns, as trantac.sim.geometry."""
+    return torch.cat([m[..., :, 0], m[..., :, 1]], dim=-1)
 
 
 def _rot6d_to_matrix(d6: torch.Tensor) -> torch.Tensor:
