@@ -106,23 +106,24 @@ def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=p
 
     t = time.perf_counter()
     echo("[2/4] training the tactile policy (cpu preset)")
-    proprio = None
-    if cfg.controls == "all" and cfg.workers > 1:
+    variants = ("tactile", "proprio") if cfg.controls == "all" else ("tactile",)
+    parallel = len(variants) > 1 and cfg.workers > 1
+    if len(variants) > 1:
+        echo("      and the proprio control (ee pose only, no touch)" + (" beside it" if parallel else " after it"))
+    # two progress bars from two processes would overwrite each other: the control's is off
+    args = [(out / "demos.zarr", out / v, v, cfg.train_steps, cfg.seed, progress and (v == "tactile" or not parallel))
+            for v in variants]
+    if parallel:
         # Each trainer runs on one core (TrainConfig.num_threads), so the control trains
         # beside the main policy in a second process at almost no extra wall time.
-        echo("      and, beside it, the proprio control (ee pose only, no touch)")
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn")) as pool:
-            jobs = {v: pool.submit(train_stage, out / "demos.zarr", out / v, v, cfg.train_steps, cfg.seed,
-                                   progress and v == "tactile") for v in ("tactile", "proprio")}
-            tactile, proprio = jobs["tactile"].result(), jobs["proprio"].result()
+            paths = list(pool.map(train_stage, *zip(*args)))
     else:
-        tactile = train_stage(out / "demos.zarr", out / "tactile", "tactile", cfg.train_steps, cfg.seed, progress)
-        if cfg.controls == "all":
-            echo("      training the proprio control (ee pose only, no touch)")
-            proprio = train_stage(out / "demos.zarr", out / "proprio", "proprio", cfg.train_steps, cfg.seed, progress)
+        paths = [train_stage(*a) for a in args]
+    tactile, proprio = paths[0], (paths[1] if len(paths) > 1 else None)
     times["train_s"] = time.perf_counter() - t
 
     t = time.perf_counter()

@@ -54,10 +54,7 @@ def run_rollout(world, policy: PolicyLike, spec: RolloutSpec, cfg: Exp2Config) -
     world.reset(seed=spec.seed, object=spec.object, delta_mm=spec.delta_mm, direction=spec.direction)
     if hasattr(policy, "seed"):
         policy.seed = spec.seed  # the diffusion sampler's noise is part of the rollout's seed
-    loop_cfg = cfg.loop
-    window = getattr(getattr(policy, "config", None), "imu_window", None)
-    if isinstance(window, int) and window != loop_cfg.imu_window:
-        loop_cfg = dataclasses.replace(loop_cfg, imu_window=window)  # the window the policy was trained on
+    loop_cfg = cfg.loop.for_policy(policy)  # the IMU window the policy was trained on
     be = sim_backend(world, camera=uses_vision(policy))
     # Hold still for one IMU window so the first observation is complete.
     be.robot.wait_until(world.time + loop_cfg.imu_window * world.imu_dt)

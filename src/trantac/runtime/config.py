@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -53,6 +54,15 @@ class LoopConfig:
             raise ValueError("interpolation must be 'linear' or 'hold'")
         if self.inference not in ("sync", "thread"):
             raise ValueError("inference must be 'sync' or 'thread'")
+
+    def for_policy(self, policy: object) -> LoopConfig:
+        """This config with the IMU window the policy was trained on, when it declares one
+        (`policy.config.imu_window`): a window of another length would be out of its
+        training distribution, or the wrong shape."""
+        window = getattr(getattr(policy, "config", None), "imu_window", None)
+        if isinstance(window, int) and window != self.imu_window:
+            return dataclasses.replace(self, imu_window=window)
+        return self
 
     @property
     def policy_every(self) -> int:

@@ -73,7 +73,7 @@ class ControlLoop:
         camera: Camera | None = None,
         cfg: LoopConfig | None = None,
     ) -> None:
-        self.cfg = cfg or LoopConfig()
+        self.cfg = (cfg or LoopConfig()).for_policy(policy)
         self.robot, self.policy = robot, policy
         self.assembler = ObservationAssembler(robot, tactile, camera, self.cfg.imu_window, self.cfg.zero_imu)
         self.ensembler = TemporalEnsembler(self.cfg.ensemble)
