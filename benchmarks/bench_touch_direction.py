@@ -29,8 +29,7 @@ def agreement(policy, store: str, draws: int = 4) -> dict:
     from trantac.sim import geometry as geo
 
     cfg = policy.config
-    ds = WindowDataset(store, obs_horizon=cfg.obs_horizon, action_horizon=cfg.action_horizon,
-                       imu_window=cfg.imu_window, images=False)
+    ds = WindowDataset.for_policy(store, cfg, images=False)
     where = {(int(ds.episodes[e].index), int(k)): i for i, (e, k) in enumerate(zip(ds._ep_of, ds._frame_of))}
     reader = EpisodeReader(store)
     ok = total = 0

@@ -16,7 +16,7 @@ TINY = dict(down_dims=(16, 32), n_groups=4, step_embed_dim=16, imu_dim=16, imu_h
             # frame with one-frame IMU windows; the presets' frames are tested in
             # test_action_frames.py.
             ee_frame=False, incremental_position=False, relative_rotation=False, lateral_history=True,
-            imu_window=146)
+            imu_window=146, imu_tare=0, touch_aux_weight=0.0)
 
 
 def tiny_config(variant: str = "trantac", **kw):

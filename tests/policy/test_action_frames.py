@@ -88,7 +88,7 @@ def test_lateral_history_false_hides_only_the_sideways_motion():
 
 
 def test_imu_baseline_removes_a_constant_bias_and_keeps_changes():
-    cfg = make_config("tactile", "cpu", imu_window=40, imu_patch=4, imu_baseline=10)
+    cfg = make_config("tactile", "cpu", imu_window=40, imu_patch=4, imu_tare=0, imu_baseline=10)
     model = DiffusionPolicy(cfg)
     rng = np.random.default_rng(0)
     w = torch.tensor(rng.normal(size=(1, 2, 40, 6)))
@@ -97,7 +97,7 @@ def test_imu_baseline_removes_a_constant_bias_and_keeps_changes():
     step = w.clone()
     step[..., 20:, 0] += 1.0  # a touch: a change after the baseline part survives
     assert (model.to_model_imu(step) - model.to_model_imu(w))[..., 20:, 0].min() > 0.99
-    off = DiffusionPolicy(make_config("tactile", "cpu", imu_window=40, imu_patch=4))
+    off = DiffusionPolicy(make_config("tactile", "cpu", imu_window=40, imu_patch=4, imu_tare=0))
     torch.testing.assert_close(off.to_model_imu(w + bias), w + bias)
     with pytest.raises(ValueError, match="imu_baseline"):
-        make_config("tactile", "cpu", imu_window=40, imu_patch=4, imu_baseline=40)
+        make_config("tactile", "cpu", imu_window=40, imu_patch=4, imu_tare=0, imu_baseline=40)

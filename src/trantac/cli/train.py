@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     from trantac.data import WindowDataset
     from trantac.policy.config import IMAGE_KEY, make_config
-    from trantac.training import TRAIN_PRESETS, NonFiniteLossError, ResumeMismatchError, TrainConfig, Trainer
+    from trantac.training import NonFiniteLossError, ResumeMismatchError, TrainConfig, Trainer, preset_settings
     from trantac.training.distributed import local_device
 
     if args.no_resume and (Path(args.out) / "checkpoints" / "latest").exists():
@@ -56,15 +56,14 @@ def run(args: argparse.Namespace) -> int:
     try:
         probe = make_config(args.policy, args.preset, **overrides)
         episodes = [int(e) for e in args.episodes.split(",")] if args.episodes else None
-        ds = WindowDataset(args.dataset, obs_horizon=probe.obs_horizon, action_horizon=probe.action_horizon,
-                           imu_window=probe.imu_window, episodes=episodes, images=probe.uses_vision)
+        ds = WindowDataset.for_policy(args.dataset, probe, episodes=episodes, images=probe.uses_vision)
         if probe.uses_vision:
             if not ds.has_images:
                 print(f"error: {args.dataset} has no images; variant {args.policy!r} needs them", file=sys.stderr)
                 return 2
             overrides["image_shape"] = tuple(ds[0][IMAGE_KEY].shape[1:])
         pcfg = make_config(args.policy, args.preset, **overrides)
-        tset = dict(TRAIN_PRESETS[args.preset])
+        tset = preset_settings(args.preset, pcfg)
         for name, value in (("steps", args.steps), ("batch_size", args.batch_size), ("lr", args.lr)):
             if value is not None:
                 tset[name] = value

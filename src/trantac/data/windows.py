@@ -102,7 +102,8 @@ def tip_report(sample_t: np.ndarray, frame_t: np.ndarray, end: np.ndarray, windo
 class WindowDataset:
     """`ds[i] -> dict[str, np.ndarray]`:
 
-    observation.imu.left / .right  (To, W, 6)   float32 SI (m/s^2, rad/s)
+    observation.imu.left / .right  (To, W, 6)   float32 SI (m/s^2, rad/s); with imu_tare,
+                                                relative to the episode start
     observation.image.wrist        (To, 3, H, W) float32 [0, 1]  (if the store has images)
     observation.state.ee_pose      (To, 9)      float32 pos (m) + rot6d
     observation.state.wrench       (To, 6)      float32 N, N m
@@ -113,9 +114,15 @@ class WindowDataset:
 
     def __init__(self, path: str | os.PathLike, obs_horizon: int = 2, action_horizon: int = 16,
                  imu_window: int = 146, episodes: list[int] | None = None, images: bool = True,
-                 gap_factor: float = 1.5):
+                 gap_factor: float = 1.5, imu_tare: int = 0):
+        """imu_tare n > 0: zero each tip's IMU at the episode start, as the runtime does
+        (trantac.policy.PolicyRunner, PolicyConfig.imu_tare): every sample minus the mean
+        of the n newest samples at the first frame (the robot still, before it moves)."""
         if obs_horizon < 1 or action_horizon < 1 or imu_window < 1:
             raise ValueError("obs_horizon, action_horizon and imu_window must be >= 1")
+        if imu_tare < 0:
+            raise ValueError("imu_tare must be >= 0")
+        self.imu_tare = int(imu_tare)
         if gap_factor <= 1.0:
             raise ValueError("gap_factor must exceed 1 (a gap is longer than the usual interval)")
         self.path, self.To, self.Ta, self.W = path, obs_horizon, action_horizon, imu_window
@@ -145,6 +152,13 @@ class WindowDataset:
         if short:
             log.info("%s: %d tip-windows at episode starts padded with the earliest sample", path, short)
 
+    @classmethod
+    def for_policy(cls, path: str | os.PathLike, config, **kw) -> WindowDataset:
+        """The samples a policy config (trantac.policy.PolicyConfig or alike) trains on:
+        its horizons, IMU window and tare."""
+        return cls(path, obs_horizon=config.obs_horizon, action_horizon=config.action_horizon,
+                   imu_window=config.imu_window, imu_tare=getattr(config, "imu_tare", 0), **kw)
+
     def _cache(self, ep: Episode) -> _Cached:
         ft = ep.frames["t"]
         nominal = 1.0 / float(ep.meta["imu_rate_hz"]) if ep.meta.get("imu_rate_hz") else None
@@ -154,6 +168,9 @@ class WindowDataset:
             end[tip] = imu_window_ends(t, ft)
             report[tip] = tip_report(t, ft, end[tip], self.W, self.gap_factor, nominal)
             imu[tip] = ep.imu_si(tip)
+            if self.imu_tare and len(imu[tip]):
+                first = max(int(end[tip][0]), 1)  # samples up to the first frame (at least one)
+                imu[tip] = imu[tip] - imu[tip][max(first - self.imu_tare, 0):first].mean(axis=0)
         img = ep.frames.get("image")
         if img is not None:
             img = np.ascontiguousarray(img.transpose(0, 3, 1, 2))

@@ -49,9 +49,10 @@ def quick_config() -> DemoConfig:
     """A few minutes: 8 demos, a short training, 4 + 4 rollouts. Numbers are not meaningful;
     it shows (and CI checks) that the chain runs end to end."""
     exp2 = Exp2Config(objects=("prism40",), deltas_mm=(1.0,), rollouts_per_cell=1, max_duration_s=3.0)
-    # 250 steps: with the presets' row-to-row steps, 60 steps left a policy that did not
-    # yet descend to the board within the 3 s rollouts, so the chain was not exercised
-    return DemoConfig(episodes=8, train_steps=250, exp2=exp2, controls="zeroed", workers=1)
+    # 400 steps: with the presets' row-to-row steps, 60 steps left a policy that did not
+    # yet descend to the board within the 3 s rollouts, so the chain was not exercised;
+    # with the touch loss and the mirror augmentation 250 steps no longer did either
+    return DemoConfig(episodes=8, train_steps=400, exp2=exp2, controls="zeroed", workers=1)
 
 
 def full_config(workers: int = 2, controls: str = "all") -> DemoConfig:
@@ -81,12 +82,11 @@ def collect_stage(path: Path, n: int, seed: int, progress: bool) -> dict:
 def train_stage(data: Path, out: Path, variant: str, steps: int | None, seed: int, progress: bool) -> Path:
     from trantac.data import WindowDataset
     from trantac.policy.config import make_config
-    from trantac.training import TRAIN_PRESETS, TrainConfig, Trainer
+    from trantac.training import TrainConfig, Trainer, preset_settings
 
     pcfg = make_config(variant, "cpu")
-    ds = WindowDataset(data, obs_horizon=pcfg.obs_horizon, action_horizon=pcfg.action_horizon,
-                       imu_window=pcfg.imu_window, images=False)
-    tset = dict(TRAIN_PRESETS["cpu"])
+    ds = WindowDataset.for_policy(data, pcfg, images=False)
+    tset = preset_settings("cpu", pcfg)
     if steps is not None:
         tset["steps"] = steps
     tcfg = TrainConfig(seed=seed, progress=progress, **tset)

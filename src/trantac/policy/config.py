@@ -108,9 +108,31 @@ class PolicyConfig:
     # as large as a touch's static part) and gravity, which 40 demonstrations cannot
     # teach the network to ignore. Needs a window that reaches back before the touch.
     imu_baseline: int = 0
+    # Zero the IMUs at the start of each episode, as one tares a force sensor (0: off):
+    # every window minus the mean of the `imu_tare` newest samples of the episode's first
+    # observation, taken while the robot stands still (PolicyRunner does it at run time,
+    # WindowDataset(imu_tare=...) in training). Each chip reads gravity plus a turn-on
+    # bias of ~0.1 m/s^2 (drawn anew per episode in simulation), four times the ~0.025
+    # m/s^2 by which the pad's tilt against a slot edge changes the reading; after the
+    # tare that change, which lasts as long as the press, is what is left. Unlike
+    # imu_baseline (relative to the window's own start) it survives once the touch has
+    # left the window, and unlike bias augmentation it does not teach the network to
+    # ignore constant offsets, which is what a tilt looks like within one window.
+    imu_tare: int = 0
     # Normalised IMU values pass through asinh so that a contact transient many standard
     # deviations above the sensor noise keeps its sign and shape without saturating.
     imu_asinh: bool = True
+    # Auxiliary touch loss (0: off): a small head on the IMU encoder's tokens alone
+    # classifies which way the demonstration moves sideways over the action chunk (none,
+    # +x, -x, +y, -y in the end-effector frame; "none" below `touch_aux_threshold` m), and
+    # its cross-entropy, times this weight, joins the diffusion loss. The diffusion loss
+    # alone gives the IMU encoder a weak, noisy gradient: the touch decides the action on
+    # a few frames per episode, and the policy learned to slide in the demonstrated
+    # direction on only ~42 % of the touch frames of new episodes, where a logistic
+    # regression on the contact transient finds it in 87.5 %. The label comes from the
+    # demonstrated actions, so it needs nothing beyond the dataset's samples.
+    touch_aux_weight: float = 0.0
+    touch_aux_threshold: float = 0.5e-3
     # Vision encoder: "resnet18" (GroupNorm, loads torchvision weights) or "small".
     vision_backbone: str = "small"
     vision_dim: int = 64  # per-frame feature (paper: 512)
@@ -169,12 +191,16 @@ class PolicyConfig:
             raise ValueError("imu_dim and fusion_dim must be divisible by their head counts")
         if not 0 <= self.imu_baseline < self.imu_window:
             raise ValueError(f"imu_baseline must be in [0, imu_window), got {self.imu_baseline}")
+        if not 0 <= self.imu_tare <= self.imu_window:
+            raise ValueError(f"imu_tare must be in [0, imu_window], got {self.imu_tare}")
         if self.imu_patch > self.imu_window:
             raise ValueError(f"imu_patch {self.imu_patch} exceeds imu_window {self.imu_window}")
         if self.num_inference_steps > self.num_train_timesteps:
             raise ValueError("num_inference_steps cannot exceed num_train_timesteps")
         if not self.lateral_history and not self.relative_pose_xy:
             raise ValueError("lateral_history=False needs relative_pose_xy=True (it hides the relative motion)")
+        if self.touch_aux_weight < 0 or self.touch_aux_threshold <= 0:
+            raise ValueError("touch_aux_weight must be >= 0 and touch_aux_threshold > 0")
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
 
@@ -232,7 +258,12 @@ class PolicyConfig:
 # and conditioning frames"): positions as row-to-row steps in the end-effector frame,
 # rotations relative to the hand's, and no sideways motion in the conditioning.
 _FRAMES = dict(ee_frame=True, incremental_position=True, relative_rotation=True, lateral_history=False)
-_PAPER = dict(**_FRAMES,
+# How both presets read the touch (docs/policy.md, "Third session"): the IMUs zeroed at the
+# episode start over one frame's samples, and the auxiliary touch loss on the IMU encoder.
+# Measured with the cpu preset (prism40 16/24 -> 24/24 with the trainer's mirror
+# augmentation); the paper preset takes them by the same argument, unmeasured.
+_TOUCH = dict(imu_tare=146, touch_aux_weight=1.0)
+_PAPER = dict(**_FRAMES, **_TOUCH,
     imu_dim=64, imu_layers=4, imu_heads=4, imu_ff=256, imu_patch=1,
     vision_backbone="resnet18", vision_dim=512, force_dim=512,
     fusion_dim=512, fusion_layers=2, fusion_heads=8, obs_feature_dim=512, dropout=0.1,
@@ -243,7 +274,7 @@ _PAPER = dict(**_FRAMES,
 # one frame (146 samples) the touch that decides the slide direction had left the window
 # by the time the slide began (3-4 frames later), and 40 demonstrations could not teach
 # the network to remember it through the pose alone.
-_CPU = dict(**_FRAMES, imu_window=730,
+_CPU = dict(**_FRAMES, **_TOUCH, imu_window=730,
     imu_dim=64, imu_layers=2, imu_heads=4, imu_ff=128, imu_patch=40,
     vision_backbone="small", vision_dim=64, vision_width=32, force_dim=64,
     fusion_dim=64, fusion_layers=1, fusion_heads=4, obs_feature_dim=128, dropout=0.0,

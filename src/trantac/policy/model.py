@@ -31,6 +31,9 @@ from trantac.policy.vision import VisionEncoder
 
 Batch = Mapping[str, torch.Tensor]
 _VISION, _IMU, _FORCE = 0, 1, 2
+# What the auxiliary touch head classifies (PolicyConfig.touch_aux_weight): the chunk's
+# sideways direction in the end-effector frame.
+TOUCH_CLASSES = ("none", "+x", "-x", "+y", "-y")
 
 
 class DiffusionPolicy(nn.Module):
@@ -72,6 +75,9 @@ class DiffusionPolicy(nn.Module):
         elif cfg.uses_vision:
             obs_dim = cfg.obs_horizon * cfg.vision_dim
         self.global_cond_dim = obs_dim + cfg.obs_horizon * cfg.pose_dim
+        if cfg.uses_imu and cfg.touch_aux_weight > 0:  # see PolicyConfig.touch_aux_weight
+            self.touch_head = nn.Sequential(nn.Linear(cfg.obs_horizon * 2 * cfg.imu_dim, 128), nn.Mish(),
+                                            nn.Linear(128, len(TOUCH_CLASSES)))
         self.unet = ConditionalUnet1D(cfg.action_dim, self.global_cond_dim, cfg.down_dims,
                                       cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim)
         sched = dict(num_train_timesteps=cfg.num_train_timesteps, beta_schedule=cfg.beta_schedule,
@@ -119,10 +125,31 @@ class DiffusionPolicy(nn.Module):
         zero_imu replaces both tips' normalised IMU windows by zeros (the dataset mean):
         the "IMU removed at test time" control of Experiment 2.
         """
+        return self._encode(obs, zero_imu)[0]
+
+    def touch_logits(self, obs: Batch) -> torch.Tensor:
+        """(B, len(TOUCH_CLASSES)) logits of the auxiliary touch head (needs touch_aux_weight > 0)."""
+        if not hasattr(self, "touch_head"):
+            raise ValueError("this policy has no touch head (PolicyConfig.touch_aux_weight is 0)")
+        return self.touch_head(self._encode(obs)[1].flatten(1))
+
+    def touch_labels(self, action: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+        """(B,) index into TOUCH_CLASSES: the dominant sideways direction, in the latest
+        end-effector frame, of the chunk's last target relative to the latest position."""
+        d = action[:, -1, :3] - pose[:, -1, :3]
+        lat = torch.einsum("bij,bi->bj", _rot6d_to_matrix(pose[:, -1, 3:9]).to(d.dtype), d)[:, :2]
+        axis = lat.abs().argmax(dim=1)
+        neg = lat.gather(1, axis[:, None])[:, 0] < 0
+        label = 1 + 2 * axis + neg.long()
+        return torch.where(lat.abs().amax(dim=1) < self.config.touch_aux_threshold, torch.zeros_like(label), label)
+
+    def _encode(self, obs: Batch, zero_imu: bool = False) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """-> (FiLM condition (B, G), IMU tip tokens (B, To, 2, imu_dim) or None)."""
         cfg = self.config
         pose = self.normalizer.normalize(POSE_KEY, self.to_model_pose(self._check(obs, POSE_KEY, (cfg.pose_dim,))))
         b, to = pose.shape[:2]
         parts: list[torch.Tensor] = []  # each (B, To, k, D) or (B, To, D)
+        imu_tok = None
         if cfg.uses_vision:
             img = self._check(obs, IMAGE_KEY, cfg.image_shape)
             parts.append(self.vision(img.flatten(0, 1)).view(b, to, 1, -1))
@@ -134,7 +161,8 @@ class DiffusionPolicy(nn.Module):
             if zero_imu:
                 x = torch.zeros_like(x)
             tip = torch.arange(2, device=x.device).repeat(b * to)
-            parts.append(self.imu(x.flatten(0, 2), tip).view(b, to, 2, -1))  # (B, To, 2, D)
+            imu_tok = self.imu(x.flatten(0, 2), tip).view(b, to, 2, -1)  # (B, To, 2, D)
+            parts.append(imu_tok)
         if cfg.uses_force:
             f = self.normalizer.normalize(WRENCH_KEY, self._check(obs, WRENCH_KEY, (cfg.wrench_dim,)))
             parts.append(self.force(f).view(b, to, 1, -1))
@@ -146,7 +174,7 @@ class DiffusionPolicy(nn.Module):
             feats.append(self.obs_proj(tok.flatten(1)))
         elif parts:
             feats.append(parts[0].flatten(1))
-        return torch.cat([*feats, pose.flatten(1)], dim=-1)
+        return torch.cat([*feats, pose.flatten(1)], dim=-1), imu_tok
 
     # ---------------------------------------------------------------- training
     def forward(self, batch: Batch, noise: torch.Tensor | None = None,
@@ -158,14 +186,18 @@ class DiffusionPolicy(nn.Module):
         if tuple(action.shape[1:]) != (cfg.action_horizon, cfg.action_dim):
             raise ValueError(f"action must be (B, {cfg.action_horizon}, {cfg.action_dim}), got {tuple(action.shape)}")
         a0 = self.normalizer.normalize(ACTION_KEY, self.to_model_actions(action, batch[POSE_KEY]))
-        cond = self.encode_obs(batch)
+        cond, imu_tok = self._encode(batch)
         if noise is None:
             noise = torch.randn_like(a0)
         if timesteps is None:
             timesteps = torch.randint(0, cfg.num_train_timesteps, (a0.shape[0],), device=a0.device)
         noisy = self.noise_scheduler.add_noise(a0, noise, timesteps)
         pred = self.unet(noisy, timesteps, cond)
-        return F.mse_loss(pred, noise)
+        loss = F.mse_loss(pred, noise)
+        if hasattr(self, "touch_head"):
+            labels = self.touch_labels(action, batch[POSE_KEY].float())
+            loss = loss + cfg.touch_aux_weight * F.cross_entropy(self.touch_head(imu_tok.flatten(1)), labels)
+        return loss
 
     def compute_loss(self, batch: Batch, noise: torch.Tensor | None = None,
                      timesteps: torch.Tensor | None = None) -> torch.Tensor:
@@ -288,6 +320,10 @@ def _rot6d_to_matrix(d6: torch.Tensor) -> torch.Tensor:
     b1 = F.normalize(a1, dim=-1)
     b2 = F.normalize(a2 - (b1 * a2).sum(-1, keepdim=True) * b1, dim=-1)
     return torch.stack([b1, b2, torch.cross(b1, b2, dim=-1)], dim=-1)
+
+
+# Public names for the batched helpers (used by trantac.training.symmetry).
+matrix_to_rot6d, rot6d_to_matrix = _matrix_to_rot6d, _rot6d_to_matrix
 
 
 def count_parameters(module: nn.Module) -> int:

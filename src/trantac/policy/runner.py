@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from trantac.policy.config import PolicyConfig
+from trantac.policy.config import IMU_KEYS, PolicyConfig
 from trantac.policy.model import DiffusionPolicy
 from trantac.policy.pretrained import load_pretrained
 
@@ -68,6 +68,7 @@ class PolicyRunner:
         """Forget the observation history (call at every episode start); reseed sampling
         so that a given seed gives the same rollout."""
         self._queues = {k: deque(maxlen=self.config.obs_horizon) for k in self.keys}
+        self._tare: dict[str, torch.Tensor] = {}  # PolicyConfig.imu_tare, set by the first observation
         if self.seed is None:
             self.generator.seed()
         else:
@@ -81,6 +82,10 @@ class PolicyRunner:
                 raise KeyError(f"variant {self.config.variant!r} needs observation {key!r}; "
                                f"got {sorted(obs_step)}")
             x = torch.as_tensor(np.asarray(obs_step[key], dtype=np.float32), device=self.device)
+            if key in IMU_KEYS and self.config.imu_tare:
+                if key not in self._tare:  # the robot stands still before the first call
+                    self._tare[key] = x[-self.config.imu_tare:].mean(dim=0)
+                x = x - self._tare[key]
             q = self._queues[key]
             if not q:
                 q.extend([x] * self.config.obs_horizon)

@@ -1,6 +1,6 @@
 """trantac.training: the trainer (EMA, checkpoints, exact resume, DDP). See docs/policy.md."""
 
-from trantac.training.config import TRAIN_PRESETS, TrainConfig
+from trantac.training.config import TRAIN_PRESETS, TrainConfig, preset_settings
 from trantac.training.trainer import NonFiniteLossError, ResumeMismatchError, Trainer
 
-__all__ = ["Trainer", "TrainConfig", "TRAIN_PRESETS", "NonFiniteLossError", "ResumeMismatchError"]
+__all__ = ["Trainer", "TrainConfig", "TRAIN_PRESETS", "preset_settings", "NonFiniteLossError", "ResumeMismatchError"]

@@ -7,6 +7,10 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 
+# TrainConfig.symmetry -> the elements of trantac.training.symmetry.ELEMENTS drawn from
+SYMMETRIES = {"off": (0,), "turn": (0, 3), "all": (0, 1, 2, 3)}
+
+
 @dataclass
 class TrainConfig:
     """Optimisation settings. `batch_size` is the *global* batch: under DDP each of the
@@ -38,12 +42,19 @@ class TrainConfig:
     # its slide directions agreed with the demonstration on training episodes and 47 % on
     # new ones. (0, 0): off.
     imu_bias_std: tuple[float, float] = (0.0, 0.0)
+    # Mirror each sample through one of the hand's symmetries, drawn at random
+    # (trantac.training.symmetry): "off"; "turn" (identity or 180 degrees about the
+    # approach axis, the tips swapped); "all" (also the two reflections). Only for the
+    # variants without camera and wrench, and only right for symmetric objects.
+    symmetry: str = "off"
 
     def __post_init__(self) -> None:
         self.betas = tuple(float(b) for b in self.betas)
         self.imu_bias_std = tuple(float(b) for b in self.imu_bias_std)
         if len(self.imu_bias_std) != 2 or not all(b >= 0 for b in self.imu_bias_std):
             raise ValueError(f"imu_bias_std must be two numbers >= 0, got {self.imu_bias_std}")
+        if self.symmetry not in SYMMETRIES:
+            raise ValueError(f"symmetry must be one of {sorted(SYMMETRIES)}, got {self.symmetry!r}")
         for name in ("steps", "batch_size", "checkpoint_every", "keep_checkpoints", "log_every", "num_threads"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
@@ -74,7 +85,21 @@ class TrainConfig:
 
 # Per policy preset: the paper network learns more slowly (Chi et al.'s 1e-4).
 # The cpu preset trains 6000 steps (the 40-sample IMU patches made a step half as costly
-# as 3000 steps of 20-sample patches) with the LSM6DSR's typical turn-on bias as augmentation:
-# 10 mg = 0.098 m/s^2 and 1 dps = 0.0175 rad/s (trantac.sensing.imu_model.IMUSpec).
-TRAIN_PRESETS = {"cpu": {"lr": 3e-4, "batch_size": 64, "steps": 6000, "imu_bias_std": (0.098, 0.0175)},
-                 "paper": {"lr": 1e-4, "batch_size": 64, "steps": 50000, "warmup_steps": 500}}
+# as 3000 steps of 20-sample patches), each sample mirrored through one of the hand's
+# symmetries (a 4x larger set of touches; prism40 24/24 with it, 16/24 without, same
+# tare and touch loss; docs/policy.md "Third session"). Bias augmentation (imu_bias_std)
+# is off: the presets' IMU tare removes each chip's bias, and a random offset per window
+# would teach the network to ignore the static tilt a press leaves in the readings.
+TRAIN_PRESETS = {"cpu": {"lr": 3e-4, "batch_size": 64, "steps": 6000, "symmetry": "all"},
+                 "paper": {"lr": 1e-4, "batch_size": 64, "steps": 50000, "warmup_steps": 500, "symmetry": "all"}}
+
+
+def preset_settings(preset: str, policy_config) -> dict:
+    """TRAIN_PRESETS[preset] for one policy config: the mirror augmentation is turned off
+    for the variants that read the wrist camera or the wrench, which are not symmetric."""
+    if preset not in TRAIN_PRESETS:
+        raise ValueError(f"preset must be one of {sorted(TRAIN_PRESETS)}, got {preset!r}")
+    out = dict(TRAIN_PRESETS[preset])
+    if policy_config.uses_vision or policy_config.uses_force:
+        out["symmetry"] = "off"
+    return out

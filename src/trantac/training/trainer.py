@@ -24,9 +24,10 @@ from trantac.policy.model import DiffusionPolicy, count_parameters
 from trantac.policy.pretrained import save_pretrained
 from trantac.training import distributed as dist_util
 from trantac.training.checkpointing import latest_checkpoint, load_checkpoint, optimizer_from_files, save_checkpoint
-from trantac.training.config import TrainConfig
+from trantac.training.config import SYMMETRIES, TrainConfig
 from trantac.training.data import StepSampler, TensorCache, WindowDatasetLike
 from trantac.training.ema import EMA
+from trantac.training.symmetry import mirror_batch
 
 
 class NonFiniteLossError(RuntimeError):
@@ -62,6 +63,12 @@ class Trainer:
         self.local_batch = train_config.batch_size // self.world
 
         keys = (*policy_config.observation_keys, ACTION_KEY)
+        if train_config.symmetry != "off" and (policy_config.uses_vision or policy_config.uses_force):
+            raise ValueError(f"symmetry augmentation mirrors IMU, pose and actions only; the "
+                             f"{policy_config.variant!r} variant reads the camera or the wrench")
+        if getattr(dataset, "imu_tare", policy_config.imu_tare) != policy_config.imu_tare:
+            raise ValueError(f"the dataset zeroes the IMU over {dataset.imu_tare} samples, the policy config "
+                             f"over {policy_config.imu_tare}: build it with WindowDataset.for_policy(path, config)")
         self.cache = TensorCache(dataset, keys, progress=train_config.progress and self.is_main)
         self._check_shapes()
         self.sampler = StepSampler(len(self.cache), train_config.batch_size, train_config.seed,
@@ -139,8 +146,19 @@ class Trainer:
         noise, timesteps = self.sampler.noise(step)
         sl = slice(self.rank * self.local_batch, (self.rank + 1) * self.local_batch)
         batch = {k: v.to(self.device) for k, v in self.cache.batch(idx[sl]).items()}
+        batch = self._mirror(batch, step, len(idx), sl)
         self._augment_imu(batch, step, len(idx), sl)
         return batch, noise[sl].to(self.device), timesteps[sl].to(self.device)
+
+    def _mirror(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> dict[str, torch.Tensor]:
+        """Mirror each sample through a symmetry element (TrainConfig.symmetry), drawn for
+        the global batch from (seed, step)."""
+        elements = SYMMETRIES[self.tcfg.symmetry]
+        if len(elements) == 1:
+            return batch
+        g = torch.Generator().manual_seed(self.tcfg.seed * 104_729 + step + 1)
+        pick = torch.tensor(elements)[torch.randint(len(elements), (n,), generator=g)][sl]
+        return mirror_batch(batch, pick.to(self.device))
 
     def _augment_imu(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> None:
         """Add a random chip bias to each sample's IMU windows (TrainConfig.imu_bias_std),

@@ -1,0 +1,68 @@
+"""The gripper's mirror symmetries as training augmentation (TrainConfig.symmetry_augment).
+
+The two tips are identical and face each other: the left tip is the right one turned
+180 degrees about the approach axis (trantac.sim.gripper), so the hand is symmetric under
+reflection in its x-z plane (y -> -y, tips swap), in its y-z plane (x -> -x, each tip
+maps onto itself) and under both together (180 degrees about z, tips swap). A slot task
+with a symmetric object (the 40 mm prism) is symmetric the same way. So a demonstration
+mirrored through the hand is another valid demonstration: the touch on the +x edge
+becomes one on the -x edge, with the IMU readings and the correction mirrored alike.
+With 10 demonstrations per direction this is the cheapest way to show the network that
+the direction comes from the transient's shape, not from the episode it belongs to.
+
+What each element does to a chip's readings, in its own frame (chip axes in
+trantac.sim.gripper.CHIP_AXES: x along the gripper's +-x, y along the approach, z the
+pad normal). A reflection maps the left chip frame onto the right one with its x axis
+flipped; the accelerometer reads a polar vector (ax flips) and the gyro an axial one
+(which picks up the reflection's -1: gy and gz flip, gx stays). The 180-degree turn is a
+proper rotation that carries one chip frame exactly onto the other: readings swap, signs
+stay. Poses and actions are mirrored in the world through the latest observed pose, so
+the hand's own orientation is unchanged (a reflection through its symmetry plane) and
+only the motion is mirrored. Not valid for the wrist camera, which sits on the +x side,
+or the wrist wrench, whose frame we do not mirror: the trainer refuses those variants.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from trantac.policy.config import ACTION_KEY, IMU_KEYS, POSE_KEY
+from trantac.policy.model import matrix_to_rot6d, rot6d_to_matrix
+
+# element -> (gripper x sign, gripper y sign): 0 identity, 1 x -> -x, 2 y -> -y, 3 both
+ELEMENTS = ((1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0))
+# chip readings under a reflection: ax and the gyro's y and z flip
+_REFLECTED = torch.tensor([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
+
+
+def mirror_batch(batch: dict[str, torch.Tensor], element: torch.Tensor) -> dict[str, torch.Tensor]:
+    """Apply one symmetry element (B,) in 0..3 per sample to a training batch (SI):
+    IMU windows (B, To, W, 6), poses (B, To, 9), actions (B, Ta, 10). Other keys pass."""
+    out = dict(batch)
+    pose = batch[POSE_KEY]
+    dtype = pose.dtype
+    signs = torch.tensor(ELEMENTS, dtype=dtype, device=pose.device)[element]  # (B, 2)
+    g = torch.diag_embed(torch.cat([signs, torch.ones_like(signs[:, :1])], dim=1))  # (B, 3, 3)
+    r_ref = rot6d_to_matrix(pose[:, -1, 3:9])
+    w = r_ref @ g @ r_ref.transpose(1, 2)  # the mirror in world coordinates, through the hand
+    p0 = pose[:, -1:, :3]
+
+    def mirror(x: torch.Tensor) -> torch.Tensor:  # (B, T, 9+) pos + rot6d [+ rest]
+        y = x.clone()
+        y[..., :3] = p0 + torch.einsum("bij,btj->bti", w, x[..., :3] - p0)
+        rot = rot6d_to_matrix(x[..., 3:9])
+        y[..., 3:9] = matrix_to_rot6d(w[:, None] @ rot @ g[:, None])
+        return y
+
+    out[POSE_KEY] = mirror(pose)
+    if ACTION_KEY in batch:
+        out[ACTION_KEY] = mirror(batch[ACTION_KEY].to(dtype)).to(batch[ACTION_KEY].dtype)
+    if IMU_KEYS[0] in batch:
+        left, right = batch[IMU_KEYS[0]], batch[IMU_KEYS[1]]
+        swap = signs[:, 1] < 0  # elements 2 and 3 carry one tip onto the other
+        reflect = (signs[:, 0] * signs[:, 1]) < 0  # elements 1 and 2 are reflections
+        flip = torch.where(reflect[:, None], _REFLECTED.to(left), torch.ones(6).to(left))[:, None, None, :]
+        s = swap[:, None, None, None]
+        out[IMU_KEYS[0]] = torch.where(s, right, left) * flip
+        out[IMU_KEYS[1]] = torch.where(s, left, right) * flip
+    return out
