@@ -35,3 +35,21 @@ def test_no_bias_by_default_and_bad_values_refused(tmp_path):
     torch.testing.assert_close(a["observation.imu.left"], raw["observation.imu.left"])
     with pytest.raises(ValueError, match="imu_bias_std"):
         TrainConfig(imu_bias_std=(-1.0, 0.0))
+
+
+def test_gain_scales_both_tips_of_a_sample_alike_within_the_range(tmp_path):
+    tr = Trainer(tiny_policy("tactile"), tiny_train(steps=4, imu_gain_range=(0.5, 2.0), batch_size=16),
+                 tiny_data(32), tmp_path)
+    raw = {k: v.clone() for k, v in tr.cache.batch(tr.sampler.indices(1)).items()}
+    a, _, _ = tr._local_batch(1)
+    gains = []
+    for key in ("observation.imu.left", "observation.imu.right"):
+        ratio = a[key].double() / raw[key].double()
+        g = ratio[:, 0, 0, 0]
+        torch.testing.assert_close(ratio, g[:, None, None, None].expand_as(ratio), atol=1e-4, rtol=1e-4)
+        gains.append(g)
+    torch.testing.assert_close(gains[0], gains[1])  # one gain per sample, both tips
+    assert gains[0].min() >= 0.5 - 1e-6 and gains[0].max() <= 2.0 + 1e-6 and gains[0].std() > 0.1
+    torch.testing.assert_close(a["action"], raw["action"])
+    with pytest.raises(ValueError, match="imu_gain_range"):
+        TrainConfig(imu_gain_range=(2.0, 1.0))

@@ -112,9 +112,10 @@ class PolicyConfig:
     # every window minus the mean of the `imu_tare` newest samples of the episode's first
     # observation, taken while the robot stands still (PolicyRunner does it at run time,
     # WindowDataset(imu_tare=...) in training). Each chip reads gravity plus a turn-on
-    # bias of ~0.1 m/s^2 (drawn anew per episode in simulation), four times the ~0.025
-    # m/s^2 by which the pad's tilt against a slot edge changes the reading; after the
-    # tare that change, which lasts as long as the press, is what is left. Unlike
+    # bias of ~0.1 m/s^2 (drawn anew per episode in simulation), as large as the change
+    # the pads' tilt against a slot edge makes (~0.05 m/s^2 pressing, ~0.2 sliding, in
+    # the chip x axis on an x touch); after the tare that change, which lasts as long as
+    # the press, is what is left. Unlike
     # imu_baseline (relative to the window's own start) it survives once the touch has
     # left the window, and unlike bias augmentation it does not teach the network to
     # ignore constant offsets, which is what a tilt looks like within one window.

@@ -40,8 +40,14 @@ class TrainConfig:
     # was recorded with one bias per chip, and with 10 demonstrations per direction the
     # network learned to recognise the episode by its bias instead of the touch: 85 % of
     # its slide directions agreed with the demonstration on training episodes and 47 % on
-    # new ones. (0, 0): off.
+    # new ones. (0, 0): off. (On in the cpu preset until the presets tared the IMU:
+    # trantac.policy.PolicyConfig.imu_tare.)
     imu_bias_std: tuple[float, float] = (0.0, 0.0)
+    # IMU gain augmentation: scale each sample's (tared) IMU windows, both tips alike, by
+    # a gain drawn log-uniformly from this range; (1, 1): off. Another object changes how
+    # strongly a touch moves the pads (mass, grip width, contact lever arm) more than which
+    # way; the gain teaches the network to go by the way.
+    imu_gain_range: tuple[float, float] = (1.0, 1.0)
     # Mirror each sample through one of the hand's symmetries, drawn at random
     # (trantac.training.symmetry): "off"; "turn" (identity or 180 degrees about the
     # approach axis, the tips swapped); "all" (also the two reflections). Only for the
@@ -53,6 +59,9 @@ class TrainConfig:
         self.imu_bias_std = tuple(float(b) for b in self.imu_bias_std)
         if len(self.imu_bias_std) != 2 or not all(b >= 0 for b in self.imu_bias_std):
             raise ValueError(f"imu_bias_std must be two numbers >= 0, got {self.imu_bias_std}")
+        self.imu_gain_range = tuple(float(g) for g in self.imu_gain_range)
+        if len(self.imu_gain_range) != 2 or not 0 < self.imu_gain_range[0] <= self.imu_gain_range[1]:
+            raise ValueError(f"imu_gain_range must be 0 < low <= high, got {self.imu_gain_range}")
         if self.symmetry not in SYMMETRIES:
             raise ValueError(f"symmetry must be one of {sorted(SYMMETRIES)}, got {self.symmetry!r}")
         for name in ("steps", "batch_size", "checkpoint_every", "keep_checkpoints", "log_every", "num_threads"):
@@ -73,6 +82,7 @@ class TrainConfig:
         out = dataclasses.asdict(self)
         out["betas"] = list(self.betas)
         out["imu_bias_std"] = list(self.imu_bias_std)
+        out["imu_gain_range"] = list(self.imu_gain_range)
         return out
 
     @classmethod

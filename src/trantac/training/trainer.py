@@ -161,11 +161,19 @@ class Trainer:
         return mirror_batch(batch, pick.to(self.device))
 
     def _augment_imu(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> None:
-        """Add a random chip bias to each sample's IMU windows (TrainConfig.imu_bias_std),
-        drawn for the global batch from (seed, step) so that it is the same under DDP and
-        after a resume."""
+        """Scale each sample's IMU windows by a random gain (TrainConfig.imu_gain_range)
+        and add a random chip bias (imu_bias_std), drawn for the global batch from (seed,
+        step) so that they are the same under DDP and after a resume."""
+        if not self.pcfg.uses_imu:
+            return
+        lo, hi = self.tcfg.imu_gain_range
+        if hi > lo:  # one gain per sample, both tips (TrainConfig.imu_gain_range)
+            gg = torch.Generator().manual_seed(self.tcfg.seed * 15_485_863 + step + 1)
+            gain = torch.exp(torch.empty(n).uniform_(math.log(lo), math.log(hi), generator=gg))[sl]
+            for key in IMU_KEYS:
+                batch[key] = batch[key] * gain.to(batch[key].device, batch[key].dtype)[:, None, None, None]
         std = self.tcfg.imu_bias_std
-        if not self.pcfg.uses_imu or not any(std):
+        if not any(std):
             return
         g = torch.Generator().manual_seed(self.tcfg.seed * 7_919 + step + 1)
         scale = torch.tensor([std[0]] * 3 + [std[1]] * 3)
