@@ -115,10 +115,10 @@ class PolicyConfig:
     # bias of ~0.1 m/s^2 (drawn anew per episode in simulation), as large as the change
     # the pads' tilt against a slot edge makes (~0.05 m/s^2 pressing, ~0.2 sliding, in
     # the chip x axis on an x touch); after the tare that change, which lasts as long as
-    # the press, is what is left. Unlike
-    # imu_baseline (relative to the window's own start) it survives once the touch has
-    # left the window, and unlike bias augmentation it does not teach the network to
-    # ignore constant offsets, which is what a tilt looks like within one window.
+    # the press, is what is left. Unlike imu_baseline (relative to the window's own
+    # start) it survives once the touch has left the window, and unlike bias
+    # augmentation it does not teach the network to ignore constant offsets, which is
+    # what a tilt looks like within one window.
     imu_tare: int = 0
     # Normalised IMU values pass through asinh so that a contact transient many standard
     # deviations above the sensor noise keeps its sign and shape without saturating.
