@@ -109,7 +109,9 @@ def preset_settings(preset: str, policy_config) -> dict:
     for the variants that read the wrist camera or the wrench, which are not symmetric."""
     if preset not in TRAIN_PRESETS:
         raise ValueError(f"preset must be one of {sorted(TRAIN_PRESETS)}, got {preset!r}")
+    from trantac.training.symmetry import mirrorable  # config stays free of torch at import
+
     out = dict(TRAIN_PRESETS[preset])
-    if policy_config.uses_vision or policy_config.uses_force:
+    if not mirrorable(policy_config):
         out["symmetry"] = "off"
     return out

@@ -1,4 +1,4 @@
-"""The gripper's mirror symmetries as training augmentation (TrainConfig.symmetry_augment).
+"""The gripper's mirror symmetries as training augmentation (TrainConfig.symmetry).
 
 The two tips are identical and face each other: the left tip is the right one turned
 180 degrees about the approach axis (trantac.sim.gripper), so the hand is symmetric under
@@ -33,6 +33,11 @@ from trantac.policy.model import matrix_to_rot6d, rot6d_to_matrix
 ELEMENTS = ((1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0))
 # chip readings under a reflection: ax and the gyro's y and z flip
 _REFLECTED = torch.tensor([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
+
+
+def mirrorable(policy_config) -> bool:
+    """Whether a variant's inputs can be mirrored: not the camera nor the wrench."""
+    return not (policy_config.uses_vision or policy_config.uses_force)
 
 
 def mirror_batch(batch: dict[str, torch.Tensor], element: torch.Tensor) -> dict[str, torch.Tensor]:

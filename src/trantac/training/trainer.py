@@ -27,7 +27,7 @@ from trantac.training.checkpointing import latest_checkpoint, load_checkpoint, o
 from trantac.training.config import SYMMETRIES, TrainConfig
 from trantac.training.data import StepSampler, TensorCache, WindowDatasetLike
 from trantac.training.ema import EMA
-from trantac.training.symmetry import mirror_batch
+from trantac.training.symmetry import mirror_batch, mirrorable
 
 
 class NonFiniteLossError(RuntimeError):
@@ -63,7 +63,7 @@ class Trainer:
         self.local_batch = train_config.batch_size // self.world
 
         keys = (*policy_config.observation_keys, ACTION_KEY)
-        if train_config.symmetry != "off" and (policy_config.uses_vision or policy_config.uses_force):
+        if train_config.symmetry != "off" and not mirrorable(policy_config):
             raise ValueError(f"symmetry augmentation mirrors IMU, pose and actions only; the "
                              f"{policy_config.variant!r} variant reads the camera or the wrench")
         if getattr(dataset, "imu_tare", policy_config.imu_tare) != policy_config.imu_tare:
