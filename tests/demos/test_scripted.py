@@ -68,3 +68,15 @@ def test_config_validates():
         DemonstratorConfig(approach_speed=(5e-3, 1e-3))
     with pytest.raises(ValueError):
         DemonstratorConfig(press_force=(1.0, 4.0), max_force=3.0)
+
+
+def test_press_frames_delay_the_slide_only(env):
+    """press_frames holds the press on the edge that many frames longer before the slide;
+    the default draws are unchanged (it is drawn after them)."""
+    a = run_episode(env, ScriptedDemonstrator(), 3, "prism40", 2.0, "+y")
+    b = run_episode(env, ScriptedDemonstrator(DemonstratorConfig(press_frames=(3, 3))), 3, "prism40", 2.0, "+y")
+    ta = {e["name"]: e["t"] for e in a.events}
+    tb = {e["name"]: e["t"] for e in b.events}
+    assert b.success
+    assert tb["contact"] == ta["contact"]
+    assert tb["slide"] - ta["slide"] == pytest.approx(3 / 24, abs=5e-4)  # frames fall on the IMU sample grid

@@ -43,6 +43,8 @@ class DemonstratorConfig:
     # the touch that says which way to slide had left the window before the slide began,
     # so the recorded direction did not follow from the recorded observations.
     pause_frames: tuple[int, int] = (0, 1)
+    # Frames spent pressing on the edge before the slide, on top of the pause above.
+    press_frames: tuple[int, int] = (0, 0)
     # m, per axis, at the robot: a teleoperated arm low-passes a hand's tens of um to a
     # few. Measured: at 10-40 um the tremor's velocity at touch-down (up to 2.5 mm/s,
     # like the approach itself) scrambled the contact transient (direction decodable in
@@ -71,7 +73,7 @@ class DemonstratorConfig:
 
     def __post_init__(self) -> None:
         for name in ("approach_speed", "slide_speed", "insert_speed", "tremor_amp", "tremor_hz",
-                     "press_force", "reaction_frames", "pause_frames", "hold_frames"):
+                     "press_force", "reaction_frames", "pause_frames", "press_frames", "hold_frames"):
             lo, hi = getattr(self, name)
             if not 0 <= lo <= hi:
                 raise ValueError(f"{name} must be an ordered non-negative range, got {(lo, hi)}")
@@ -109,6 +111,8 @@ class ScriptedDemonstrator:
         self.pauses = [int(rng.integers(c.pause_frames[0], c.pause_frames[1] + 1)) for _ in range(2)]
         self.hold = int(rng.integers(c.hold_frames[0], c.hold_frames[1] + 1))
         self.tremor = [(u(c.tremor_amp), u(c.tremor_hz), rng.uniform(0, 2 * np.pi, 3)) for _ in range(2)]
+        # drawn last, so that the draws above (and so the default episodes) do not change
+        self.pauses[0] += int(rng.integers(c.press_frames[0], c.press_frames[1] + 1))
         self.dt = float(frame_dt)
         pose = np.asarray(obs["observation.state.ee_pose"], dtype=np.float64)
         self.rot6d = pose[3:9].copy()
