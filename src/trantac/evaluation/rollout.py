@@ -7,6 +7,7 @@ inside the opening and at least `success_depth` deep), never from the policy.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,8 +50,10 @@ def _contact_force(world) -> float:
     return float(fn()) if callable(fn) else float(world.privileged()["contact_force"])
 
 
-def run_rollout(world, policy: PolicyLike, spec: RolloutSpec, cfg: Exp2Config) -> RolloutResult:
-    """Reset `world` for `spec`, run the control loop until success or timeout."""
+def run_rollout(world, policy: PolicyLike, spec: RolloutSpec, cfg: Exp2Config,
+                on_tick: Callable[[float, ControlLoop], None] | None = None) -> RolloutResult:
+    """Reset `world` for `spec`, run the control loop until success or timeout.
+    on_tick(t, loop), if given, runs after every control tick (traces, diagnostics)."""
     world.reset(seed=spec.seed, object=spec.object, delta_mm=spec.delta_mm, direction=spec.direction)
     if hasattr(policy, "seed"):
         policy.seed = spec.seed  # the diffusion sampler's noise is part of the rollout's seed
@@ -68,8 +71,10 @@ def run_rollout(world, policy: PolicyLike, spec: RolloutSpec, cfg: Exp2Config) -
     loop = ControlLoop(be.robot, policy, be.tactile, be.camera, loop_cfg)
     peak = [0.0]
 
-    def on_tick(t: float, lp: ControlLoop) -> None:
+    def tick(t: float, lp: ControlLoop) -> None:
         peak[0] = max(peak[0], _contact_force(world))
+        if on_tick is not None:
+            on_tick(t, lp)
 
     t_start = world.time
     stats = loop.run(
@@ -77,7 +82,7 @@ def run_rollout(world, policy: PolicyLike, spec: RolloutSpec, cfg: Exp2Config) -
         gripper_width=grasp,
         workspace_reference=np.asarray(priv0["slot_pos"], dtype=float),
         stop=lambda t: bool(world.privileged()["success"]),
-        on_tick=on_tick,
+        on_tick=tick,
     )
     priv = world.privileged()
     lateral = np.asarray(priv["slot_pos"], float)[:2] - np.asarray(priv["object_bottom"], float)[:2]
