@@ -12,6 +12,12 @@ displacement is over 0.3 mm and within 60 degrees of the direction. Run it on th
 training store and on a store collected with other seeds (`trantac collect --seed 5000
 --no-images --out held.zarr`): a policy that reads the touch agrees on both; one that
 memorised its 40 episodes agrees only on the first.
+
+A policy with a touch head (`touch_aux_weight` > 0) also gets the head's accuracy by frame
+from the "contact" event (k+0 is the first frame whose IMU window holds the touch): how
+soon after a touch the direction can be read, which is when a closed-loop policy acts.
+Collect a store on another object (`--object cylinder40`) to see how the reading carries
+over to objects the policy was not trained on.
 """
 
 from __future__ import annotations
@@ -60,6 +66,42 @@ def agreement(policy, store: str, draws: int = 4) -> dict:
     return {"store": store, "frames": total, "agree": ok, "agreement": ok / max(total, 1)}
 
 
+HEAD_FRAMES = range(0, 5)
+
+
+def head_accuracy(policy, store: str) -> dict:
+    """Touch-head accuracy on the frames k+0..k+4 after each demonstration's contact event
+    (target: the class of the demonstrated slide direction)."""
+    from trantac.data import WindowDataset
+    from trantac.data.reader import EpisodeReader
+    from trantac.policy.model import TOUCH_CLASSES
+
+    cfg = policy.config
+    ds = WindowDataset.for_policy(store, cfg, images=False)
+    where = {(int(ds.episodes[e].index), int(k)): i for i, (e, k) in enumerate(zip(ds._ep_of, ds._frame_of))}
+    reader = EpisodeReader(store)
+    hits: dict[int, list[bool]] = {o: [] for o in HEAD_FRAMES}
+    for e in reader.indices:
+        ep = reader.load(e)
+        t0 = ep.frames["t"][0]
+        frame = {x["name"]: int(round((x["t"] - t0) * 24)) for x in ep.events if x["name"] in ("contact", "slide")}
+        slides = [x for x in ep.events if x["name"] == "slide"]
+        if "contact" not in frame or not slides:
+            continue
+        d = np.round(np.asarray(slides[0]["direction_gripper"][:2], float)).astype(int)
+        axis = int(np.argmax(np.abs(d)))
+        want = TOUCH_CLASSES.index(f"{'+' if d[axis] > 0 else '-'}{'xy'[axis]}")
+        for o in HEAD_FRAMES:
+            i = where.get((e, frame["contact"] + o))
+            if i is None:
+                continue
+            s = ds[i]
+            batch = {key: torch.as_tensor(s[key])[None] for key in cfg.observation_keys}
+            with torch.no_grad():
+                hits[o].append(int(policy.touch_logits(batch).argmax(1)) == want)
+    return {f"k+{o}": float(np.mean(v)) if v else None for o, v in hits.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", required=True)
@@ -75,6 +117,10 @@ def main() -> None:
     for r in out:
         print(f"{r['store']}: slide direction agrees on {r['agree']}/{r['frames']} touch frames "
               f"({100 * r['agreement']:.0f} %)")
+        if policy.config.touch_aux_weight > 0:
+            r["touch_head_by_frame"] = acc = head_accuracy(policy, r["store"])
+            print("  touch head right, by frames after the contact: "
+                  + "  ".join(f"{k} {100 * v:.0f} %" for k, v in acc.items() if v is not None))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"policy": args.policy, "results": out}, f, indent=1)

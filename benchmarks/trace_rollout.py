@@ -7,7 +7,8 @@ The rollout is the protocol's own (same seed as in `trantac eval exp2`). Printed
 policy call: the time, the object-board contact force, the object's bottom relative to
 the opening (mm, in the board frame), the touch head's most likely class and its
 probability (policies with `touch_aux_weight` > 0) and the mean of the newest 146 tared
-IMU samples of both tips (the static tilt a touch leaves). The JSON has every control
+IMU samples of both tips (the static tilt a touch leaves) with the tilt of the held
+object they imply (runtime/tilt.py; tared, so only for policies with `imu_tare`). The JSON has every control
 tick; the PNG plots force, lateral position and the head's classes over time.
 """
 
@@ -80,6 +81,7 @@ def main() -> None:
     from trantac.evaluation.exp2 import PretrainedPolicy
     from trantac.evaluation.rollout import run_rollout
     from trantac.policy.model import TOUCH_CLASSES
+    from trantac.runtime.tilt import tilt_from_imu
     from trantac.sim.config import WorldConfig
     from trantac.sim.world import SlotWorld
 
@@ -105,7 +107,9 @@ def main() -> None:
             k = int(np.argmax(c["touch_probs"]))
             head = f"head {TOUCH_CLASSES[k]:>4} {c['touch_probs'][k]:.2f}"
         imu = " ".join(f"{v:+.3f}" for v in c["imu_static"][:3] + c["imu_static"][6:9])
-        print(f"t {c['t']:5.2f}  F {c['contact_force_n']:4.2f} N  bottom {c['bottom_mm']} mm  {head}  acc L|R {imu}")
+        tilt = 1e3 * tilt_from_imu(c["imu_static"][:3], c["imu_static"][6:9])  # tared by the runner
+        print(f"t {c['t']:5.2f}  F {c['contact_force_n']:4.2f} N  bottom {c['bottom_mm']} mm  {head}  "
+              f"acc L|R {imu}  tilt x {tilt[0]:+5.1f} y {tilt[1]:+5.1f} mrad")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"spec": spec.__dict__, "result": res.row(), "calls": policy.calls, "ticks": ticks}, f)

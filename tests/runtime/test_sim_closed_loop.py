@@ -6,6 +6,7 @@ import pytest
 
 from trantac.runtime import AdmittanceConfig, ControlLoop, LoopConfig, SafetyConfig, Target
 from trantac.runtime.backends import sim_backend
+from trantac.runtime.tilt import TiltGuardConfig
 
 sim = pytest.importorskip("trantac.sim.world")
 
@@ -64,16 +65,21 @@ def start(world, obj, direction, delta, policy_cls, cfg=None):
     return be, ControlLoop(be.robot, policy_cls(world), be.tactile, None, cfg or LoopConfig())
 
 
+@pytest.mark.parametrize("guard", [False, True], ids=["admittance", "with-tilt-guard"])
 @pytest.mark.parametrize("obj,direction,delta", [("prism40", "+x", 1.0), ("usb", "-y", 3.0), ("key", "+y", 2.0)])
-def test_hostile_policy_never_exceeds_the_force_limit(world, obj, direction, delta):
-    be, loop = start(world, obj, direction, delta, PushDown)
+def test_hostile_policy_never_exceeds_the_force_limit(world, obj, direction, delta, guard):
+    cfg = LoopConfig(tilt_guard=TiltGuardConfig(enabled=guard))
+    be, loop = start(world, obj, direction, delta, PushDown, cfg)
     peak = [0.0]
     loop.run(1.5, gripper_width=world.gripper_command(), workspace_reference=world.privileged()["slot_pos"],
              on_tick=lambda t, lp: peak.__setitem__(0, max(peak[0], world.contact_force())))
     limit = loop.cfg.admittance.force_limit_n
     assert peak[0] <= 1.10 * limit, f"contact force {peak[0]:.2f} N over the {limit} N limit"
-    assert world.contact_force() > 0.5 * loop.cfg.admittance.setpoint_n  # still pressing: not vacuous
     assert loop.stats.max_force_n <= 1.10 * limit
+    if guard:  # it pressed into the board (the eased press may then let the object in)
+        assert peak[0] > 0.5 * loop.cfg.admittance.setpoint_n
+    else:  # the admittance alone: still pressing at the end, so the limit was tested
+        assert world.contact_force() > 0.5 * loop.cfg.admittance.setpoint_n
 
 
 def test_without_admittance_the_same_push_is_far_over_the_limit(world):

@@ -39,6 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--no-ensemble", action="store_true", help="execute the newest chunk only")
     e.add_argument("--interpolation", choices=["linear", "hold"], default="linear")
     e.add_argument("--inference-steps", type=int, help="diffusion sampler steps (default: the policy's)")
+    e.add_argument("--no-tilt-guard", action="store_true", help="run without the tilt guard (runtime/tilt.py), "
+                   "to measure what it adds")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
     e.set_defaults(func=run_exp2_cli)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
@@ -47,10 +49,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def build_config(args):
     from trantac.evaluation.protocol import OBJECTS, Exp2Config
     from trantac.runtime import EnsembleConfig, LoopConfig
+    from trantac.runtime.tilt import TiltGuardConfig
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
     ens = EnsembleConfig(enabled=not args.no_ensemble, **({} if args.ensemble_m is None else {"m": args.ensemble_m}))
-    loop = LoopConfig(latency=latency, ensemble=ens, interpolation=args.interpolation)
+    loop = LoopConfig(latency=latency, ensemble=ens, interpolation=args.interpolation,
+                      tilt_guard=TiltGuardConfig(enabled=not args.no_tilt_guard))
     objects = tuple(args.objects.split(",")) if args.objects else OBJECTS
     deltas = tuple(float(d) for d in args.deltas.split(","))
     return Exp2Config(objects=objects, deltas_mm=deltas, rollouts_per_cell=args.rollouts_per_cell,

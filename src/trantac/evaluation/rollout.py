@@ -35,6 +35,8 @@ class RolloutResult:
     inference_mean_s: float
     hold_ticks: int
     rejected_chunks: int
+    tilt_guard_ticks: int = 0  # control ticks the tilt guard acted on (runtime/tilt.py)
+    max_tilt_mrad: float = 0.0  # largest tilt of the held object the tips measured
 
     def row(self) -> dict:
         return dataclasses.asdict(self)
@@ -94,4 +96,5 @@ def run_rollout(world, policy: PolicyLike, spec: RolloutSpec, cfg: Exp2Config,
         final_depth_m=float(priv["depth"]), final_lateral_error_m=float(np.linalg.norm(lateral)),
         policy_calls=stats.policy_calls, inference_mean_s=summ["inference_mean_s"],
         hold_ticks=stats.hold_ticks, rejected_chunks=stats.rejected_chunks,
+        tilt_guard_ticks=stats.tilt_guard_ticks, max_tilt_mrad=1e3 * stats.max_tilt_rad,
     )

@@ -90,9 +90,10 @@ class AdmittanceController:
         self._f: np.ndarray | None = None
 
     def update(self, target_pos: np.ndarray, force_world: np.ndarray, dt: float,
-               approach: np.ndarray | None = None) -> np.ndarray:
+               approach: np.ndarray | None = None, press_scale: float = 1.0) -> np.ndarray:
         """target_pos (3,) m, force_world (3,) N on the tool, dt s, approach (3,) unit
-        tool approach axis in the world (optional) -> commanded pos (3,)."""
+        tool approach axis in the world (optional) -> commanded pos (3,). press_scale in
+        (0, 1] scales the setpoint and the contact threshold (the tilt guard's easing)."""
         cfg = self.cfg
         target_pos = np.asarray(target_pos, dtype=np.float64)
         if not cfg.enabled:
@@ -107,10 +108,12 @@ class AdmittanceController:
         mag = float(np.linalg.norm(f))
         if mag > cfg.direction_min_force_n:
             self._n = f / mag
-        e = mag - cfg.setpoint_n
+        scale = float(np.clip(press_scale, 1e-3, 1.0))
+        setpoint, contact = cfg.setpoint_n * scale, cfg.contact_force_n * scale
+        e = mag - setpoint
         step = np.zeros(3) if self._prev_target is None else target_pos - self._prev_target
         self._prev_target = target_pos.copy()
-        if mag > cfg.contact_force_n:
+        if mag > contact:
             inward = -float(step @ self._n)  # > 0: the policy pushes further into the contact
             allowed = 0.0 if e > 0 else cfg.contact_speed_m_s * dt
             if inward > allowed:

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from trantac.runtime.admittance import AdmittanceConfig
 from trantac.runtime.ensemble import EnsembleConfig
 from trantac.runtime.safety import SafetyConfig
+from trantac.runtime.tilt import TiltGuardConfig
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,7 @@ class LoopConfig:
     ensemble: EnsembleConfig = field(default_factory=EnsembleConfig)
     admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    tilt_guard: TiltGuardConfig = field(default_factory=TiltGuardConfig)  # reads the tips' IMU
 
     def __post_init__(self) -> None:
         for name in ("frame_hz", "policy_hz", "control_hz"):

@@ -9,7 +9,8 @@ Per control tick (500 Hz) at t:
   released mid-frame takes effect at once);
   desired = interpolation from the command at t_k to action_k, reached at t_{k+1};
   hold instead when the watchdog says stale or the last chunk was rejected;
-  safety (workspace, speed) -> admittance (force limit) -> robot.set_ee_target.
+  safety (workspace, speed) -> tilt guard (the held object's tilt, felt by the tips)
+  -> admittance (force limit) -> robot.set_ee_target.
 The robot's `wait_until` is the only thing that passes time: simulation steps the
 physics there, hardware sleeps.
 """
@@ -32,6 +33,7 @@ from trantac.runtime.rotations import approach_axis
 from trantac.runtime.safety import SafetyFilter, Watchdog, valid_chunk
 from trantac.runtime.scheduler import PolicyLike, SyncScheduler, ThreadScheduler
 from trantac.runtime.tactile.base import TactileSource
+from trantac.runtime.tilt import TiltGuard
 from trantac.runtime.types import Target, interpolate
 
 
@@ -45,6 +47,8 @@ class LoopStats:
     stale_ticks: int = 0  # ticks held because observations were stale
     hold_ticks: int = 0  # all ticks spent holding position
     clamped_ticks: int = 0  # ticks where a workspace or speed limit changed the target
+    tilt_guard_ticks: int = 0  # ticks where the tilt guard moved the target (runtime/tilt.py)
+    max_tilt_rad: float = 0.0  # largest tilt of the held object the tips measured
     max_force_n: float = 0.0  # largest wrist force magnitude seen at any control tick
     inference_s: list[float] = field(default_factory=list)
     stopped_by: str = "duration"
@@ -56,6 +60,7 @@ class LoopStats:
             "policy_calls": self.policy_calls, "rejected_chunks": self.rejected_chunks,
             "stale_ticks": self.stale_ticks, "hold_ticks": self.hold_ticks,
             "clamped_ticks": self.clamped_ticks, "max_force_n": self.max_force_n,
+            "tilt_guard_ticks": self.tilt_guard_ticks, "max_tilt_rad": self.max_tilt_rad,
             "inference_mean_s": float(inf.mean()), "inference_max_s": float(inf.max()),
             "stopped_by": self.stopped_by,
         }
@@ -79,6 +84,7 @@ class ControlLoop:
         self.ensembler = TemporalEnsembler(self.cfg.ensemble)
         self.admittance = AdmittanceController(self.cfg.admittance)
         self.safety = SafetyFilter(self.cfg.safety)
+        self.tilt_guard = TiltGuard(self.cfg.tilt_guard)
         self.watchdog = Watchdog(self.cfg.safety.stale_after_s, robot.time)
         if self.cfg.inference == "sync":
             self.scheduler: SyncScheduler | ThreadScheduler = SyncScheduler(policy, self.cfg.latency)
@@ -112,7 +118,7 @@ class ControlLoop:
         cfg, robot = self.cfg, self.robot
         if not (duration_s > 0 and math.isfinite(duration_s)):
             raise ValueError("duration_s must be positive and finite")
-        for part in (self.policy, self.scheduler, self.ensembler, self.admittance, self.watchdog):
+        for part in (self.policy, self.scheduler, self.ensembler, self.admittance, self.watchdog, self.tilt_guard):
             part.reset()
         self.stats = stats = LoopStats()
         self.t0 = t0 = robot.time()
@@ -148,6 +154,8 @@ class ControlLoop:
         stats.ticks = tick
         stats.frames = frame
         stats.clamped_ticks = self.safety.clamped_ticks
+        stats.tilt_guard_ticks = self.tilt_guard.active_ticks
+        stats.max_tilt_rad = self.tilt_guard.max_tilt
         stats.duration_s = robot.time() - t0
         return stats
 
@@ -156,6 +164,7 @@ class ControlLoop:
         obs = self.assembler.assemble(t)
         if obs is not None:
             self.scheduler.observe(obs.data)
+            self.tilt_guard.observe(obs.data["observation.imu.left"], obs.data["observation.imu.right"])
             self.watchdog.feed(obs.oldest)
         if frame % self.cfg.policy_every == 0 and obs is not None and not self.watchdog.stale():
             self.stats.policy_calls += int(self.scheduler.request(frame, t))
@@ -208,7 +217,9 @@ class ControlLoop:
         self.last_force = self.robot.contact_force_world()
         stats.max_force_n = max(stats.max_force_n, float(np.linalg.norm(self.last_force)))
         approach = approach_axis(safe.quat)  # gripper +z in the world
-        pos = self.admittance.update(safe.pos, self.last_force, cfg.control_dt, approach)
+        guarded = self.tilt_guard.apply(safe.pos, safe.quat, cfg.control_dt)
+        pos = self.admittance.update(guarded, self.last_force, cfg.control_dt, approach,
+                                     press_scale=self.tilt_guard.press_scale)
         if self._last_sent is not None:  # the approach speed limit holds for the sum too
             pos = self.safety.limit_approach(pos, self._last_sent, safe.quat, cfg.control_dt)
         self._last_sent = pos

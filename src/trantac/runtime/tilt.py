@@ -1,0 +1,138 @@
+"""The tilt guard: keep the hand over the object it holds, by what the tips feel.
+
+The soft tips let a held object pivot in the grasp. When its bottom catches (on the
+opening's edge while sliding, on an inner wall once it is half in), a hand that keeps
+moving sideways turns the object instead of moving it: measured in Experiment 2, the
+learned policy dragged 60 mm prisms to 70 mrad (4 degrees) of tilt, wedged them in the
+opening, or let the stored twist go in one stick-slip jump across the opening into the far
+wall (the 6.4 N contact force the wrist F/T never saw). A person feels the object turn in
+the fingers and eases off; the scripted demonstrator does the same (it pauses the slide and
+lifts when the object tilts more than 25 mrad), so the learned policy never saw it done.
+
+The tips' accelerometers measure that tilt directly: a chip turned by a small angle reads
+gravity's projection, g x angle, on its horizontal axes. Tared at the start (the grasp's
+own tilt and the chips' bias go), with the chip axes of trantac.sim.gripper.CHIP_AXES
+(left chip x = gripper +x, right chip x = gripper -x, z the inward pad normal):
+
+    tilt about gripper y = (left ax - right ax) / (2 g)
+    tilt about gripper x = (left az - right az) / (2 g)
+
+A turn by theta about gripper y moves the object's bottom by L theta along +x (L: the
+bottom's distance below the pads) and one by phi about x moves it by -L phi along y. Outside
+a dead band the guard holds back the commanded target's sideways motion away from the
+bottom (the hand stops running ahead of the object) and has the admittance press more
+lightly, so that the caught edge can slip, as the demonstrator eases off; it pushes
+nothing anywhere. Once the tilt is back inside half the dead band the held-back motion is
+given back to the policy and the press returns to the setpoint.
+The estimate is updated once per observation frame, from the newest samples of the IMU
+window (their mean: the 42 ms window averages out the ringing of a touch).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from trantac.runtime import rotations as rot
+
+G = 9.80665
+
+
+@dataclass(frozen=True)
+class TiltGuardConfig:
+    enabled: bool = True
+    # Measured on the full protocol (docs/BENCHMARKS.md, fourth session): at 25 mrad (the
+    # demonstrator's max_tilt) normal slides on the trained prism were held back (22/24);
+    # 35 mrad keeps them (24/24) and still holds the worst contact force to 3.5 N.
+    dead_band_rad: float = 0.035
+    # While tilted the admittance presses at this fraction of its setpoint: a lighter
+    # press lets the caught edge slip (friction ~ press) instead of turning the object further.
+    eased_press_fraction: float = 0.4
+    release_speed_m_s: float = 1.2e-3  # offsets return to the policy's target this fast
+    max_lateral_m: float = 5e-3  # the most sideways motion the guard holds back
+    samples: int = 146  # newest IMU samples averaged per estimate
+
+    def __post_init__(self) -> None:
+        if self.dead_band_rad <= 0 or self.release_speed_m_s <= 0:
+            raise ValueError("dead_band_rad and release_speed_m_s must be > 0")
+        if not 0 < self.eased_press_fraction <= 1:
+            raise ValueError("eased_press_fraction must be in (0, 1]")
+        if self.max_lateral_m < 0 or self.samples < 1:
+            raise ValueError("max_lateral_m must be >= 0 and samples >= 1")
+
+
+def tilt_from_imu(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """(about gripper x, about gripper y) in rad from the two chips' mean specific force
+    (3,) (m/s^2, chip frames), small angles; subtract the values at rest first."""
+    left, right = np.asarray(left, float), np.asarray(right, float)
+    return np.array([(left[2] - right[2]) / (2 * G), (left[0] - right[0]) / (2 * G)])
+
+
+class TiltGuard:
+    """`observe(left, right)` per frame with the IMU windows (n, 6) SI; `apply(pos, quat,
+    dt)` per control tick -> the guarded target position."""
+
+    def __init__(self, cfg: TiltGuardConfig | None = None) -> None:
+        self.cfg = cfg or TiltGuardConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self._rest: tuple[np.ndarray, np.ndarray] | None = None
+        self.tilt = np.zeros(2)  # rad about gripper (x, y), relative to the start
+        self.lateral = np.zeros(2)  # m, offset in gripper (x, y)
+        self.active = False
+        self.active_ticks = 0
+        self.max_tilt = 0.0
+        self._prev: np.ndarray | None = None
+
+    def observe(self, left: np.ndarray, right: np.ndarray) -> None:
+        n = self.cfg.samples
+        a_l = np.asarray(left, float)[-n:, :3].mean(axis=0)
+        a_r = np.asarray(right, float)[-n:, :3].mean(axis=0)
+        if not (np.all(np.isfinite(a_l)) and np.all(np.isfinite(a_r))):
+            return  # a broken window says nothing; keep the last estimate
+        if self._rest is None:  # the first window: the robot stands still (tare)
+            self._rest = (a_l, a_r)
+        self.tilt = tilt_from_imu(a_l - self._rest[0], a_r - self._rest[1])
+        self.max_tilt = max(self.max_tilt, float(np.abs(self.tilt).max()))
+
+    def apply(self, pos: np.ndarray, quat: np.ndarray, dt: float) -> np.ndarray:
+        """The policy-side target pos (3,) -> the guarded one. While the tilt is outside the
+        dead band, the target's sideways motion away from the object's bottom is held back
+        (the hand stops running ahead of what it holds); `press_scale` lightens the press."""
+        cfg = self.cfg
+        pos = np.asarray(pos, dtype=np.float64)
+        prev, self._prev = self._prev, pos.copy()
+        if not cfg.enabled:
+            return pos.copy()
+        r = rot.quat_to_matrix1(quat)  # columns: gripper x, y, z in the world
+        band = cfg.dead_band_rad
+        excess = np.sign(self.tilt) * np.maximum(np.abs(self.tilt) - band, 0.0)
+        if np.any(excess != 0.0):
+            self.active = True
+        elif np.all(np.abs(self.tilt) < 0.5 * band):
+            self.active = False
+        if self.active and np.any(excess != 0.0):
+            self.active_ticks += 1
+            # where the bottom is, from the hand: +x for a turn about +y, -y for one about +x
+            bottom = np.array([excess[1], -excess[0]])
+            away = -bottom / np.linalg.norm(bottom)
+            step = np.zeros(2) if prev is None else r[:, :2].T @ (pos - prev)
+            ahead = float(step @ away)
+            if ahead > 0:
+                self.lateral -= ahead * away
+        elif not self.active:  # straight again: hand the target back to the policy
+            back = cfg.release_speed_m_s * dt
+            n = float(np.linalg.norm(self.lateral))
+            if n > 0:
+                self.lateral *= max(0.0, n - back) / n
+        n = float(np.linalg.norm(self.lateral))
+        if n > cfg.max_lateral_m:
+            self.lateral *= cfg.max_lateral_m / n
+        return pos + r[:, 0] * self.lateral[0] + r[:, 1] * self.lateral[1]
+
+    @property
+    def press_scale(self) -> float:
+        """Factor on the admittance's setpoint: lighter while the guard acts."""
+        return self.cfg.eased_press_fraction if (self.cfg.enabled and self.active) else 1.0
