@@ -41,6 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--inference-steps", type=int, help="diffusion sampler steps (default: the policy's)")
     e.add_argument("--no-tilt-guard", action="store_true", help="run without the tilt guard (runtime/tilt.py), "
                    "to measure what it adds")
+    e.add_argument("--tilt-dead-band", type=float, help="tilt guard dead band, rad (default 0.035)")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
     e.set_defaults(func=run_exp2_cli)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
@@ -53,8 +54,9 @@ def build_config(args):
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
     ens = EnsembleConfig(enabled=not args.no_ensemble, **({} if args.ensemble_m is None else {"m": args.ensemble_m}))
-    loop = LoopConfig(latency=latency, ensemble=ens, interpolation=args.interpolation,
-                      tilt_guard=TiltGuardConfig(enabled=not args.no_tilt_guard))
+    band = {} if args.tilt_dead_band is None else {"dead_band_rad": args.tilt_dead_band}
+    guard = TiltGuardConfig(enabled=not args.no_tilt_guard, **band)
+    loop = LoopConfig(latency=latency, ensemble=ens, interpolation=args.interpolation, tilt_guard=guard)
     objects = tuple(args.objects.split(",")) if args.objects else OBJECTS
     deltas = tuple(float(d) for d in args.deltas.split(","))
     return Exp2Config(objects=objects, deltas_mm=deltas, rollouts_per_cell=args.rollouts_per_cell,
