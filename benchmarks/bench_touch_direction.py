@@ -29,25 +29,35 @@ import numpy as np
 import torch
 
 
-def agreement(policy, store: str, draws: int = 4) -> dict:
+def touches(policy, store: str):
+    """(the policy's dataset of `store`, {(episode, frame): dataset index}, and per
+    demonstration with a touch and a slide: (episode index, contact frame, slide frame,
+    slide direction (2,) in the hand frame))."""
     from trantac.data import WindowDataset
     from trantac.data.reader import EpisodeReader
-    from trantac.sim import geometry as geo
 
-    cfg = policy.config
-    ds = WindowDataset.for_policy(store, cfg, images=False)
+    ds = WindowDataset.for_policy(store, policy.config, images=False)
     where = {(int(ds.episodes[e].index), int(k)): i for i, (e, k) in enumerate(zip(ds._ep_of, ds._frame_of))}
     reader = EpisodeReader(store)
-    ok = total = 0
+    out = []
     for e in reader.indices:
         ep = reader.load(e)
         t0 = ep.frames["t"][0]
         frame = {x["name"]: int(round((x["t"] - t0) * 24)) for x in ep.events if x["name"] in ("contact", "slide")}
         slides = [x for x in ep.events if x["name"] == "slide"]
-        if "contact" not in frame or not slides:
-            continue
-        want = np.asarray(slides[0]["direction_gripper"][:2], float)
-        for k in range(frame["contact"], frame["slide"] + 3):
+        if "contact" in frame and slides:
+            out.append((e, frame["contact"], frame["slide"], np.asarray(slides[0]["direction_gripper"][:2], float)))
+    return ds, where, out
+
+
+def agreement(policy, store: str, draws: int = 4) -> dict:
+    from trantac.sim import geometry as geo
+
+    cfg = policy.config
+    ds, where, found = touches(policy, store)
+    ok = total = 0
+    for e, contact, slide, want in found:
+        for k in range(contact, slide + 3):
             if (e, k) not in where:
                 continue
             s = ds[where[(e, k)]]
@@ -72,27 +82,17 @@ HEAD_FRAMES = range(0, 5)
 def head_accuracy(policy, store: str) -> dict:
     """Touch-head accuracy on the frames k+0..k+4 after each demonstration's contact event
     (target: the class of the demonstrated slide direction)."""
-    from trantac.data import WindowDataset
-    from trantac.data.reader import EpisodeReader
     from trantac.policy.model import TOUCH_CLASSES
 
     cfg = policy.config
-    ds = WindowDataset.for_policy(store, cfg, images=False)
-    where = {(int(ds.episodes[e].index), int(k)): i for i, (e, k) in enumerate(zip(ds._ep_of, ds._frame_of))}
-    reader = EpisodeReader(store)
+    ds, where, found = touches(policy, store)
     hits: dict[int, list[bool]] = {o: [] for o in HEAD_FRAMES}
-    for e in reader.indices:
-        ep = reader.load(e)
-        t0 = ep.frames["t"][0]
-        frame = {x["name"]: int(round((x["t"] - t0) * 24)) for x in ep.events if x["name"] in ("contact", "slide")}
-        slides = [x for x in ep.events if x["name"] == "slide"]
-        if "contact" not in frame or not slides:
-            continue
-        d = np.round(np.asarray(slides[0]["direction_gripper"][:2], float)).astype(int)
+    for e, contact, _, direction in found:
+        d = np.round(direction).astype(int)
         axis = int(np.argmax(np.abs(d)))
         want = TOUCH_CLASSES.index(f"{'+' if d[axis] > 0 else '-'}{'xy'[axis]}")
         for o in HEAD_FRAMES:
-            i = where.get((e, frame["contact"] + o))
+            i = where.get((e, contact + o))
             if i is None:
                 continue
             s = ds[i]
