@@ -61,10 +61,8 @@ class TracedPolicy:
 
 
 def _bottom_mm(p: dict) -> list[float]:
-    from trantac.sim.geometry import quat_to_mat
-
-    r = quat_to_mat(np.asarray(p["slot_quat"], float))
-    return (1e3 * r.T @ (np.asarray(p["object_bottom"]) - np.asarray(p["slot_pos"]))).round(2).tolist()
+    """The object's bottom centre in the slot frame (mm), from the world's privileged state."""
+    return (1e3 * np.asarray(p["object_in_slot"], float)).round(2).tolist()
 
 
 def main() -> None:
