@@ -109,11 +109,12 @@ class TiltGuard:
         r = rot.quat_to_matrix1(quat)  # columns: gripper x, y, z in the world
         band = cfg.dead_band_rad
         excess = np.sign(self.tilt) * np.maximum(np.abs(self.tilt) - band, 0.0)
-        if np.any(excess != 0.0):
+        over = bool(np.any(excess != 0.0))
+        if over:
             self.active = True
         elif np.all(np.abs(self.tilt) < 0.5 * band):
             self.active = False
-        if self.active and np.any(excess != 0.0):
+        if over:
             self.active_ticks += 1
             # where the bottom is, from the hand: +x for a turn about +y, -y for one about +x
             bottom = np.array([excess[1], -excess[0]])
