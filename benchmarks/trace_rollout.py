@@ -8,8 +8,10 @@ policy call: the time, the object-board contact force, the object's bottom relat
 the opening (mm, in the board frame), the touch head's most likely class and its
 probability (policies with `touch_aux_weight` > 0) and the mean of the newest 146 tared
 IMU samples of both tips (the static tilt a touch leaves) with the tilt of the held
-object they imply (runtime/tilt.py; tared, so only for policies with `imu_tare`). The JSON has every control
-tick; the PNG plots force, lateral position and the head's classes over time.
+object they imply (runtime/tilt.py; tared, so only for policies with `imu_tare`), beside
+the object's true turn in the grasp since the first call (privileged, gripper axes). The
+JSON has every control tick; the PNG plots force, lateral position and the head's classes
+over time.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ class TracedPolicy:
 
     def __init__(self, runner, world):
         self.runner, self.world, self.calls = runner, world, []
+        self._grasp0 = None  # the object's rotation in the grasp at the first call
         self.has_head = runner.config.touch_aux_weight > 0
 
     def __getattr__(self, name):  # config, seed, ... of the wrapped runner
@@ -41,6 +44,7 @@ class TracedPolicy:
 
     def reset(self) -> None:
         self.runner.reset()
+        self._grasp0 = None
 
     def observe(self, obs) -> None:
         self.runner.observe(obs)
@@ -55,9 +59,24 @@ class TracedPolicy:
                 probs = torch.softmax(self.runner.policy.touch_logits(b), 1)[0].tolist()
         imu = np.concatenate([b[k][0, -1, -146:].mean(0).numpy() for k in IMU_KEYS if k in b])
         p = self.world.privileged()
+        grasp = self._object_in_grasp(p)
+        if self._grasp0 is None:
+            self._grasp0 = grasp
+        d = grasp @ self._grasp0.T  # small turn since the first call, gripper axes
+        twist = 1e3 * np.array([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0]]) / 2
         self.calls.append({"t": self.world.time, "contact_force_n": float(p["contact_force"]),
-                           "bottom_mm": _bottom_mm(p), "touch_probs": probs, "imu_static": imu.tolist()})
+                           "bottom_mm": _bottom_mm(p), "touch_probs": probs, "imu_static": imu.tolist(),
+                           "twist_true_mrad": twist.round(2).tolist()})
         return self.runner.predict_chunk()
+
+
+    def _object_in_grasp(self, p: dict) -> np.ndarray:
+        """(3, 3) the object's rotation in the gripper frame (privileged): what the tilt
+        the tips report (runtime/tilt.py) estimates."""
+        from trantac.runtime.rotations import quat_to_matrix1
+
+        _, quat = self.world.ee_pose()
+        return quat_to_matrix1(np.asarray(quat)).T @ quat_to_matrix1(np.asarray(p["object_quat"]))
 
 
 def _bottom_mm(p: dict) -> list[float]:
@@ -107,7 +126,8 @@ def main() -> None:
         imu = " ".join(f"{v:+.3f}" for v in c["imu_static"][:3] + c["imu_static"][6:9])
         tilt = 1e3 * tilt_from_imu(c["imu_static"][:3], c["imu_static"][6:9])  # tared by the runner
         print(f"t {c['t']:5.2f}  F {c['contact_force_n']:4.2f} N  bottom {c['bottom_mm']} mm  {head}  "
-              f"acc L|R {imu}  tilt x {tilt[0]:+5.1f} y {tilt[1]:+5.1f} mrad")
+              f"acc L|R {imu}  tilt x {tilt[0]:+5.1f} y {tilt[1]:+5.1f} mrad "
+              f"(true x {c['twist_true_mrad'][0]:+5.1f} y {c['twist_true_mrad'][1]:+5.1f})")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"spec": spec.__dict__, "result": res.row(), "calls": policy.calls, "ticks": ticks}, f)

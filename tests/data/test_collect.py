@@ -31,6 +31,7 @@ def test_collect_writes_a_valid_store_and_resumes(tmp_path):
     ep = r.load(0)
     assert ep.meta["imu_rate_hz"] == 3500.0 and len(ep.meta["imu_scale"]["left"]) == 6
     assert ep.meta["software_version"].startswith("0.")
+    assert ep.meta["sim"]["yaw_misalignment"] == CollectConfig().yaw_misalignment > 0
     # every sample has its own time, inside the episode, at the IMU rate
     dt = np.diff(ep.imu_t["left"])
     assert np.allclose(np.median(dt), 1 / 3500, rtol=1e-3)

@@ -131,3 +131,32 @@ def test_every_object_inserts_when_centred_over_its_slot(world, name):
     world.advance(4200)
     pr = world.privileged()
     assert pr["success"] and not pr["slipping"]
+
+
+def test_yaw_misalignment_turns_only_the_hand_and_keeps_the_seeded_draws():
+    """The hand's yaw is drawn off the slot's within the range; every earlier draw (slot
+    pose, grasp) is the one an aligned episode makes, and 0 means aligned exactly."""
+    from trantac.sim.objects import get_object
+    from trantac.sim.task import sample_placement
+
+    obj = get_object("prism40")
+
+    def yaw(q):
+        r = geo.quat_to_mat(q)
+        return float(np.arctan2(r[1, 0], r[0, 0]))
+
+    offs = []
+    for seed in range(20):
+        a = sample_placement(np.random.default_rng(seed), WorldConfig(render=False), obj, 2.0, "+x")
+        b = sample_placement(np.random.default_rng(seed), WorldConfig(render=False, yaw_misalignment=0.05), obj, 2.0, "+x")
+        np.testing.assert_array_equal(a.slot_pos, b.slot_pos)
+        np.testing.assert_array_equal(a.slot_quat, b.slot_quat)
+        np.testing.assert_array_equal(a.grasp_offset, b.grasp_offset)
+        slot_yaw = yaw(a.slot_quat)
+        # aligned: the gripper's x axis is the slot's (the gripper points down: x stays in the plane)
+        assert abs(np.angle(np.exp(1j * (yaw(a.ee_quat) - slot_yaw)))) < 1e-9
+        offs.append(np.angle(np.exp(1j * (yaw(b.ee_quat) - slot_yaw))))
+    offs = np.abs(offs)
+    assert offs.max() <= 0.05 + 1e-9 and offs.min() < 0.02 and offs.max() > 0.03
+    with pytest.raises(ValueError):
+        WorldConfig(yaw_misalignment=-0.01)

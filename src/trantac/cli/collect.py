@@ -17,6 +17,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-images", action="store_true", help="skip the wrist camera (tactile-only data)")
     p.add_argument("--seed", type=int, default=0, help="base seed: episode i uses seed + i")
     p.add_argument("--keep-failures", action="store_true", help="store failed demonstrations too")
+    p.add_argument("--yaw-misalignment", type=float, default=None, metavar="RAD",
+                   help="the hand's yaw off the slot's, drawn in +-RAD per episode, as a person aligns "
+                   "by eye (default 0.03; 0: aligned exactly)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--evaluate-demonstrator", action="store_true",
                    help="measure the demonstrator on every object x delta x direction; records nothing")
@@ -34,8 +37,9 @@ def _run(args) -> int:
     from trantac.data.record import CollectConfig, collect
     from trantac.data.summary import format_summary, summarise
 
+    extra = {} if args.yaw_misalignment is None else {"yaw_misalignment": args.yaw_misalignment}
     cfg = CollectConfig(object=args.object, task=args.task, episodes=args.episodes, images=not args.no_images,
-                        base_seed=args.seed, keep_failures=args.keep_failures)
+                        base_seed=args.seed, keep_failures=args.keep_failures, **extra)
     stats = collect(args.out, cfg, progress=not args.quiet)
     print(f"committed {stats['committed']} episodes after {stats['resumed_after']} already in the store "
           f"in {stats['seconds']:.1f} s ({stats['dropped']} failed attempts dropped, "

@@ -35,8 +35,16 @@ class CollectConfig:
     retries: int = 3  # new seeds tried per episode before a failure is kept anyway
     deltas_mm: tuple[float, ...] = DELTAS_MM
     directions: tuple[str, ...] = DIRECTIONS
+    # rad: the hand's yaw off the slot's, drawn per episode in +-range (WorldConfig). The
+    # paper's demonstrations are teleoperated, aligned by eye; exactly aligned ones never
+    # show the policy a flat bottom meeting the edge at a corner, which is how the round
+    # and unseen objects meet it (docs/policy.md, fifth session). Experiment 2's starts
+    # are programmed and stay aligned.
+    yaw_misalignment: float = 0.03
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.yaw_misalignment <= 0.2:
+            raise ValueError(f"yaw_misalignment must be in [0, 0.2] rad, got {self.yaw_misalignment}")
         if self.task != "slot":
             raise ValueError(f"unknown task {self.task!r}: only 'slot' exists")
         if self.episodes < 1:
@@ -62,7 +70,8 @@ def episode_meta(cfg: CollectConfig, env, seed: int, direction: str, delta: floa
         "source": source, "imu_scale": world.imu_scale.tolist(), "imu_rate_hz": wc.imu.rate_hz,
         "frame_rate_hz": wc.frame_hz, "imu_window": wc.imu_window,
         "image_hw": [wc.image_height, wc.image_width] if wc.render else None,
-        "sim": {"tip_model": getattr(wc, "tip_model", None), "substeps": wc.substeps},
+        "sim": {"tip_model": getattr(wc, "tip_model", None), "substeps": wc.substeps,
+                "yaw_misalignment": wc.yaw_misalignment},
         "created_unix": time.time(),
     }
 
@@ -106,7 +115,7 @@ def collect(out: str | os.PathLike, cfg: CollectConfig, agent_factory: Callable[
     from trantac.demos.rollout import make_env
     from trantac.demos.scripted import ScriptedDemonstrator
 
-    env = make_env(render=cfg.images)
+    env = make_env(render=cfg.images, yaw_misalignment=cfg.yaw_misalignment)
     agent = agent_factory() if agent_factory else ScriptedDemonstrator()
     agent_cfg = dataclasses.asdict(agent.cfg) if dataclasses.is_dataclass(getattr(agent, "cfg", None)) else {}
     t0 = time.perf_counter()

@@ -73,9 +73,10 @@ def collect_stage(path: Path, n: int, seed: int, progress: bool) -> dict:
             have = len(store.committed())
     if have >= n:
         return {"committed": 0, "already": have, "seconds": 0.0}
-    stats = collect(path, CollectConfig(object="prism40", episodes=n - have, images=False, base_seed=seed),
-                    progress=progress)
+    ccfg = CollectConfig(object="prism40", episodes=n - have, images=False, base_seed=seed)
+    stats = collect(path, ccfg, progress=progress)
     stats["already"] = have
+    stats["yaw_misalignment_rad"] = ccfg.yaw_misalignment
     return stats
 
 

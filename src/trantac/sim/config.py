@@ -46,6 +46,10 @@ class WorldConfig:
     slot_yaw_range: float = 0.6  # rad, slot yaw drawn uniformly in +-range
     grasp_xz_jitter: float = 1e-3  # m, object offset in the grasp along the pad plane
     grasp_tilt_jitter: float = 0.02  # rad, object rotation about the pad normal in the grasp
+    # rad, the hand's yaw off the slot's, drawn uniformly in +-range (0: aligned exactly). A
+    # person aligns the gripper by eye to a degree or two; misaligned, a flat bottom meets
+    # the edge at a corner first, as a round one does.
+    yaw_misalignment: float = 0.0
     settle_time: float = 0.2  # s, settle the grasp (heavily damped) before time 0, then tare the F/T
     imu_seed_offset: int = 1000  # IMU noise seeds derive from the episode seed
     imu_window: int = 146  # samples per tip per frame in the env observation
@@ -53,6 +57,8 @@ class WorldConfig:
     def __post_init__(self) -> None:
         if self.substeps < 1:
             raise ValueError("substeps must be >= 1")
+        if not 0.0 <= self.yaw_misalignment <= 0.2:
+            raise ValueError(f"yaw_misalignment must be in [0, 0.2] rad, got {self.yaw_misalignment}")
         if self.frame_hz <= 0 or self.frame_hz > self.imu.rate_hz:
             raise ValueError("frame_hz must be in (0, imu rate]")
         if not (16 <= self.image_height <= 480 and 16 <= self.image_width <= 640):

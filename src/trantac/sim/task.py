@@ -56,8 +56,10 @@ def sample_placement(rng: np.random.Generator, cfg: WorldConfig, obj: ObjectSpec
     yaw = rng.uniform(-cfg.slot_yaw_range, cfg.slot_yaw_range)
     dx, dz = rng.uniform(-cfg.grasp_xz_jitter, cfg.grasp_xz_jitter, 2)
     tilt = rng.uniform(-cfg.grasp_tilt_jitter, cfg.grasp_tilt_jitter)
+    # drawn last and only when asked for, so that the draws above stay the seeded contract
+    mis = rng.uniform(-cfg.yaw_misalignment, cfg.yaw_misalignment) if cfg.yaw_misalignment > 0 else 0.0
     slot_pos = np.array([slot_xy[0], slot_xy[1], 0.0])
-    qg = gripper_quat(yaw)
+    qg = gripper_quat(yaw + mis)
     rg = geo.quat_to_mat(qg)
     # Object in the gripper frame: z up (against the approach axis), tilted about the pad
     # normal; the TCP sits at (dx, 0, grip_height + dz) in the object frame.
