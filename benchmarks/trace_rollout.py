@@ -69,7 +69,6 @@ class TracedPolicy:
                            "twist_true_mrad": twist.round(2).tolist()})
         return self.runner.predict_chunk()
 
-
     def _object_in_grasp(self, p: dict) -> np.ndarray:
         """(3, 3) the object's rotation in the gripper frame (privileged): what the tilt
         the tips report (runtime/tilt.py) estimates."""

@@ -43,8 +43,9 @@ class CollectConfig:
     yaw_misalignment: float = 0.03
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.yaw_misalignment <= 0.2:
-            raise ValueError(f"yaw_misalignment must be in [0, 0.2] rad, got {self.yaw_misalignment}")
+        from trantac.sim.config import check_yaw_misalignment  # keeps mujoco out of the import
+
+        check_yaw_misalignment(self.yaw_misalignment)
         if self.task != "slot":
             raise ValueError(f"unknown task {self.task!r}: only 'slot' exists")
         if self.episodes < 1:

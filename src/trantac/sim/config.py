@@ -13,6 +13,14 @@ ARM_MASS = 0.66  # kg
 ARM_INERTIA = 6e-3  # kg m^2
 
 
+def check_yaw_misalignment(rad: float) -> None:
+    """The range allowed for the hand's yaw off the slot's: [0, 0.2] rad. Demonstrations
+    use 0.03; the USB plug (0.5 mm clearance beside a 6 mm half-width) would stop fitting
+    its port at ~0.08 rad, the prisms at ~0.15."""
+    if not 0.0 <= rad <= 0.2:
+        raise ValueError(f"yaw_misalignment must be in [0, 0.2] rad, got {rad}")
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """Everything SlotWorld needs. SI units.
@@ -57,8 +65,7 @@ class WorldConfig:
     def __post_init__(self) -> None:
         if self.substeps < 1:
             raise ValueError("substeps must be >= 1")
-        if not 0.0 <= self.yaw_misalignment <= 0.2:
-            raise ValueError(f"yaw_misalignment must be in [0, 0.2] rad, got {self.yaw_misalignment}")
+        check_yaw_misalignment(self.yaw_misalignment)
         if self.frame_hz <= 0 or self.frame_hz > self.imu.rate_hz:
             raise ValueError("frame_hz must be in (0, imu rate]")
         if not (16 <= self.image_height <= 480 and 16 <= self.image_width <= 640):
