@@ -25,7 +25,10 @@ lightly, so that the caught edge can slip, as the demonstrator eases off; it pus
 nothing anywhere. Once the tilt is back inside half the dead band the held-back motion is
 given back to the policy and the press returns to the setpoint.
 The estimate is updated once per observation frame, from the newest samples of the IMU
-window (their mean: the 42 ms window averages out the ringing of a touch).
+window (their mean: the 42 ms window averages out the ringing of a touch). That mean also
+holds the hand's own lateral acceleration (0.03 m/s^2 reads as 3 mrad); traced against the
+object's true turn in the grasp in closed loop (benchmarks/trace_rollout.py, the "true"
+column) it agreed within a few mrad, far inside the dead band.
 """
 
 from __future__ import annotations
