@@ -50,21 +50,48 @@ def test_estimate_in_the_simulated_world():
         p, q = w.ee_target()
         turned = geo.quat_mul(q, geo.axis_angle_to_quat(np.array(axis, float), 0.02))  # about the gripper's axis
         w.set_ee_target(p, turned, duration=0.2)
-        w.advance(int(0.6 / w.imu_dt))
-        b = w.advance(146)
-        guard.observe(b.left * scale, b.right * scale)
+        for _ in range(12):  # one window per frame, as the control loop feeds it (0.5 s)
+            b = w.advance(146)
+            guard.observe(b.left * scale, b.right * scale)
         assert guard.tilt[index] == pytest.approx(0.02, abs=0.003), (axis, guard.tilt)
         assert abs(guard.tilt[1 - index]) < 0.003
 
 
+def test_gyro_keeps_the_hand_acceleration_out_of_the_estimate():
+    """A sideways acceleration of the hand reads on the accelerometers exactly as a turn
+    does; with the gyros fused in (the default) the guard sees no turn, the accelerometers
+    alone see one, and a real turn is read at once by both."""
+    rest = np.zeros((146, 6))
+    rest[:, 1] = -G
+    push = rest.copy()
+    push[:, 0] += 0.4  # 0.4 m/s^2 along gripper +x: left chip ax +, right chip ax - (as 41 mrad about y)
+    fused, accel_only = TiltGuard(), TiltGuard(TiltGuardConfig(gyro_time_constant_s=0.0))
+    for g in (fused, accel_only):
+        g.observe(rest, rest)
+        for _ in range(6):  # a quarter of a second of stick-slip
+            right = rest.copy()
+            right[:, 0] -= 0.4
+            g.observe(push, right)
+    assert accel_only.tilt[1] == pytest.approx(0.4 / G, rel=1e-6)
+    assert abs(fused.tilt[1]) < 0.3 * 0.4 / G  # well inside the dead band
+    turn = TiltGuard()
+    _fed(turn, (0.0, 0.04))
+    assert turn.tilt[1] == pytest.approx(0.04, rel=0.01) and abs(turn.tilt[0]) < 1e-6
+
+
 def _fed(guard: TiltGuard, tilt_xy: tuple[float, float]) -> None:
-    """Feed windows that read the given tilt (rad about gripper x, y) against a rest."""
+    """Feed a rest window, then one in which the tips turned by tilt_xy (rad about gripper
+    x, y) from the guard's current estimate, with the gyro rates of that turn, and which
+    ends reading the given tilt."""
     rest = np.zeros((146, 6))
     rest[:, 1] = -G
     guard.observe(rest, rest)
+    rate = (np.asarray(tilt_xy) - guard.tilt) * 3500.0 / 146  # the turn, spread over the window
     left, right = rest.copy(), rest.copy()
     left[:, 2], right[:, 2] = G * tilt_xy[0], -G * tilt_xy[0]
     left[:, 0], right[:, 0] = G * tilt_xy[1], -G * tilt_xy[1]
+    left[:, 3], right[:, 3] = rate[0], -rate[0]  # about x: left gx +, right gx -
+    left[:, 5], right[:, 5] = -rate[1], rate[1]  # about y: left gz -, right gz +
     guard.observe(left, right)
 
 

@@ -25,10 +25,19 @@ lightly, so that the caught edge can slip, as the demonstrator eases off; it pus
 nothing anywhere. Once the tilt is back inside half the dead band the held-back motion is
 given back to the policy and the press returns to the setpoint.
 The estimate is updated once per observation frame, from the newest samples of the IMU
-window (their mean: the 42 ms window averages out the ringing of a touch). That mean also
-holds the hand's own lateral acceleration (0.03 m/s^2 reads as 3 mrad); traced against the
-object's true turn in the grasp in closed loop (benchmarks/trace_rollout.py, the "true"
-column) it agreed within a few mrad, far inside the dead band.
+window. An accelerometer cannot tell gravity's projection from the hand's own sideways
+acceleration (0.03 m/s^2 reads as 3 mrad), and inside an opening, where the object rubs
+and catches on the walls, the frame mean read 50-65 mrad while the object had turned by
+10-13 (benchmarks/trace_rollout.py, the "true" column; docs/BENCHMARKS.md, sixth session):
+the guard eased the press and the insertion stalled short of full depth. The gyros do not
+see acceleration, so the estimate is a complementary filter (`gyro_time_constant_s`): the
+turn since the last frame integrated from the two chips' rates,
+
+    rate about gripper x = (left gx - right gx) / 2,   about y = (right gz - left gz) / 2
+
+(the same mounting as above; the rest window tares their bias), pulled towards the
+accelerometers' reading with that time constant so that the integral cannot drift.
+`gyro_time_constant_s = 0` uses the accelerometers alone (the fourth session's guard).
 """
 
 from __future__ import annotations
@@ -54,7 +63,13 @@ class TiltGuardConfig:
     eased_press_fraction: float = 0.4
     release_speed_m_s: float = 1.2e-3  # offsets return to the policy's target this fast
     max_lateral_m: float = 5e-3  # the most sideways motion the guard holds back
-    samples: int = 146  # newest IMU samples averaged per estimate
+    samples: int = 146  # newest IMU samples per estimate: one frame's (3500 Hz / 24 Hz)
+    # Complementary filter: how slowly the accelerometers correct the integrated gyro turn
+    # (s); 0: accelerometers alone. Long against a stick-slip or a catch on a wall (0.1-0.5
+    # s), short against the drift of a tared gyro (an LSM6DSR's noise integrates to well
+    # under 1 mrad over an 8 s insertion).
+    gyro_time_constant_s: float = 1.0
+    sample_rate_hz: float = 3500.0  # IMU output rate (the gyro's time step)
 
     def __post_init__(self) -> None:
         if self.dead_band_rad <= 0 or self.release_speed_m_s <= 0:
@@ -63,6 +78,8 @@ class TiltGuardConfig:
             raise ValueError("eased_press_fraction must be in (0, 1]")
         if self.max_lateral_m < 0 or self.samples < 1:
             raise ValueError("max_lateral_m must be >= 0 and samples >= 1")
+        if self.gyro_time_constant_s < 0 or self.sample_rate_hz <= 0:
+            raise ValueError("gyro_time_constant_s must be >= 0 and sample_rate_hz > 0")
 
 
 def tilt_from_imu(left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -70,6 +87,13 @@ def tilt_from_imu(left: np.ndarray, right: np.ndarray) -> np.ndarray:
     (3,) (m/s^2, chip frames), small angles; subtract the values at rest first."""
     left, right = np.asarray(left, float), np.asarray(right, float)
     return np.array([(left[2] - right[2]) / (2 * G), (left[0] - right[0]) / (2 * G)])
+
+
+def turn_rate_from_gyro(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """(..., 2) rad/s about gripper (x, y) from the two chips' angular rates (..., 3)
+    (chip frames): a rigid turn of the held object and its tips."""
+    left, right = np.asarray(left, float), np.asarray(right, float)
+    return np.stack([(left[..., 0] - right[..., 0]) / 2, (right[..., 2] - left[..., 2]) / 2], axis=-1)
 
 
 class TiltGuard:
@@ -82,6 +106,7 @@ class TiltGuard:
 
     def reset(self) -> None:
         self._rest: tuple[np.ndarray, np.ndarray] | None = None
+        self._rest_rate = np.zeros(2)  # gyro bias, rad/s about gripper (x, y)
         self.tilt = np.zeros(2)  # rad about gripper (x, y), relative to the start
         self.lateral = np.zeros(2)  # m, offset in gripper (x, y)
         self.active = False
@@ -90,14 +115,25 @@ class TiltGuard:
         self._prev: np.ndarray | None = None
 
     def observe(self, left: np.ndarray, right: np.ndarray) -> None:
-        n = self.cfg.samples
-        a_l = np.asarray(left, float)[-n:, :3].mean(axis=0)
-        a_r = np.asarray(right, float)[-n:, :3].mean(axis=0)
-        if not (np.all(np.isfinite(a_l)) and np.all(np.isfinite(a_r))):
+        """One frame's IMU windows (n, 6) SI, chip frames; the newest `samples` of them are
+        the ones that arrived since the last call."""
+        cfg = self.cfg
+        n = cfg.samples
+        new_l, new_r = np.asarray(left, float)[-n:], np.asarray(right, float)[-n:]
+        if not (np.all(np.isfinite(new_l)) and np.all(np.isfinite(new_r))):
             return  # a broken window says nothing; keep the last estimate
+        a_l, a_r = new_l[:, :3].mean(axis=0), new_r[:, :3].mean(axis=0)
+        rates = turn_rate_from_gyro(new_l[:, 3:], new_r[:, 3:])  # (n, 2)
         if self._rest is None:  # the first window: the robot stands still (tare)
             self._rest = (a_l, a_r)
-        self.tilt = tilt_from_imu(a_l - self._rest[0], a_r - self._rest[1])
+            self._rest_rate = rates.mean(axis=0)
+        measured = tilt_from_imu(a_l - self._rest[0], a_r - self._rest[1])
+        if cfg.gyro_time_constant_s <= 0:
+            self.tilt = measured
+        else:
+            span = len(rates) / cfg.sample_rate_hz
+            self.tilt = self.tilt + (rates - self._rest_rate).sum(axis=0) / cfg.sample_rate_hz
+            self.tilt = self.tilt + span / (cfg.gyro_time_constant_s + span) * (measured - self.tilt)
         self.max_tilt = max(self.max_tilt, float(np.abs(self.tilt).max()))
 
     def apply(self, pos: np.ndarray, quat: np.ndarray, dt: float) -> np.ndarray:
