@@ -53,6 +53,11 @@ class TrainConfig:
     # approach axis, the tips swapped); "all" (also the two reflections). Only for the
     # variants without camera and wrench, and only right for symmetric objects.
     symmetry: str = "off"
+    # Cross-axis tilt augmentation (trantac.training.tilt_mix): per sample, mix each axis's
+    # turn of the held object into the other's with coefficients drawn in [-R, R]; 0: off.
+    # The prism turns about the touched edge's axis only, round and thin-gripped objects also
+    # about the other one. Needs tared IMU windows (PolicyConfig.imu_tare).
+    imu_tilt_mix: float = 0.0
 
     def __post_init__(self) -> None:
         self.betas = tuple(float(b) for b in self.betas)
@@ -62,6 +67,8 @@ class TrainConfig:
         self.imu_gain_range = tuple(float(g) for g in self.imu_gain_range)
         if len(self.imu_gain_range) != 2 or not 0 < self.imu_gain_range[0] <= self.imu_gain_range[1]:
             raise ValueError(f"imu_gain_range must be 0 < low <= high, got {self.imu_gain_range}")
+        if not 0.0 <= self.imu_tilt_mix < 1.0:
+            raise ValueError(f"imu_tilt_mix must be in [0, 1) (at 1 x and y touches look alike), got {self.imu_tilt_mix}")
         if self.symmetry not in SYMMETRIES:
             raise ValueError(f"symmetry must be one of {sorted(SYMMETRIES)}, got {self.symmetry!r}")
         for name in ("steps", "batch_size", "checkpoint_every", "keep_checkpoints", "log_every", "num_threads"):

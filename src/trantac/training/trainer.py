@@ -28,6 +28,7 @@ from trantac.training.config import SYMMETRIES, TrainConfig
 from trantac.training.data import StepSampler, TensorCache, WindowDatasetLike
 from trantac.training.ema import EMA
 from trantac.training.symmetry import mirror_batch, mirrorable
+from trantac.training.tilt_mix import mix_tilt_axes
 
 
 class NonFiniteLossError(RuntimeError):
@@ -69,6 +70,8 @@ class Trainer:
         if getattr(dataset, "imu_tare", policy_config.imu_tare) != policy_config.imu_tare:
             raise ValueError(f"the dataset zeroes the IMU over {dataset.imu_tare} samples, the policy config "
                              f"over {policy_config.imu_tare}: build it with WindowDataset.for_policy(path, config)")
+        if train_config.imu_tilt_mix > 0 and not (policy_config.uses_imu and policy_config.imu_tare > 0):
+            raise ValueError("imu_tilt_mix mixes the tared IMU's turns: it needs an IMU variant with imu_tare > 0")
         self.cache = TensorCache(dataset, keys, progress=train_config.progress and self.is_main)
         self._check_shapes()
         self.sampler = StepSampler(len(self.cache), train_config.batch_size, train_config.seed,
@@ -172,6 +175,11 @@ class Trainer:
             gain = torch.exp(torch.empty(n).uniform_(math.log(lo), math.log(hi), generator=gg))[sl]
             for key in IMU_KEYS:
                 batch[key] = batch[key] * gain.to(batch[key].device, batch[key].dtype)[:, None, None, None]
+        mix = self.tcfg.imu_tilt_mix
+        if mix > 0:  # cross-axis tilt (trantac.training.tilt_mix), after the mirror
+            gm = torch.Generator().manual_seed(self.tcfg.seed * 32_452_843 + step + 1)
+            r = torch.empty(n, 2).uniform_(-mix, mix, generator=gm)[sl]
+            batch.update(mix_tilt_axes(batch, r.to(self.device)))
         std = self.tcfg.imu_bias_std
         if not any(std):
             return
