@@ -44,3 +44,11 @@ def test_vision_variant_takes_the_image_shape_from_the_data(store, tmp_path):
 def test_bad_input_gives_an_error_not_a_traceback(tmp_path, capsys):
     assert _train(tmp_path / "missing.zarr", tmp_path / "x", "--policy", "tactile") == 2
     assert "error:" in capsys.readouterr().err
+
+
+def test_dropout_and_tilt_mix_options(store, tmp_path, capsys):
+    out = tmp_path / "mix"
+    assert _train(store, out, "--policy", "tactile", "--dropout", "0.1", "--imu-tilt-mix", "0.4") == 0
+    assert PolicyRunner.from_pretrained(out).config.dropout == 0.1
+    assert _train(store, tmp_path / "bad", "--policy", "tactile", "--imu-tilt-mix", "1.5") == 2
+    assert "imu_tilt_mix" in capsys.readouterr().err

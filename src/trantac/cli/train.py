@@ -30,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint-every", type=int, default=500, help="steps between checkpoints")
     p.add_argument("--episodes", help="comma-separated episode indices to train on (default all)")
     p.add_argument("--imu-patch", type=int, help="IMU samples per transformer token (1 = per sample)")
+    p.add_argument("--dropout", type=float, help="dropout of the encoders and fusion (cpu preset 0, paper 0.1)")
+    p.add_argument("--imu-tilt-mix", type=float,
+                   help="cross-axis tilt augmentation R in [0, 1) (trantac.training.tilt_mix; default off)")
     p.add_argument("--vision-pretrained", help="torchvision resnet18 weights (.safetensors) for --preset paper")
     p.add_argument("--device", default="cpu", help="cpu or cuda")
     p.add_argument("--no-resume", action="store_true", help="refuse to continue an existing run in --out")
@@ -51,6 +54,8 @@ def run(args: argparse.Namespace) -> int:
     overrides = {}
     if args.imu_patch is not None:
         overrides["imu_patch"] = args.imu_patch
+    if args.dropout is not None:
+        overrides["dropout"] = args.dropout
     if args.vision_pretrained:
         overrides.update(vision_pretrained=args.vision_pretrained, vision_backbone="resnet18")
     try:
@@ -64,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
             overrides["image_shape"] = tuple(ds[0][IMAGE_KEY].shape[1:])
         pcfg = make_config(args.policy, args.preset, **overrides)
         tset = preset_settings(args.preset, pcfg)
-        for name, value in (("steps", args.steps), ("batch_size", args.batch_size), ("lr", args.lr)):
+        for name, value in (("steps", args.steps), ("batch_size", args.batch_size), ("lr", args.lr),
+                            ("imu_tilt_mix", args.imu_tilt_mix)):
             if value is not None:
                 tset[name] = value
         tcfg = TrainConfig(seed=args.seed, num_threads=args.threads, checkpoint_every=args.checkpoint_every,
