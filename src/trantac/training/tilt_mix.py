@@ -11,11 +11,7 @@ for the 15 mm prism. Traced in closed loop (docs/BENCHMARKS.md, sixth session), 
 about the other axis of half the main one was enough for the policy trained on the prism
 alone to read a y touch on an x edge.
 
-Measured on Experiment 2 (sixth session): R = 0.5 lowered the unseen average on both
-training seeds tried (56.5 and 42.9 %, against 61.3 and 48.2 % without), R = 0.8 to
-50.0 %: it gained along x and lost more along y. Off by default.
-
-This augmentation shows it such touches: per sample it mixes each axis's turn into the
+This augmentation shows the network such touches: per sample it mixes each axis's turn into the
 other's, with coefficients r1, r2 drawn uniformly in [-R, R]:
 
     turn about x  += r1 * turn about y
@@ -35,6 +31,10 @@ stays decidable; R >= 1 would make x and y touches indistinguishable and is refu
 
 The windows must be tared (PolicyConfig.imu_tare): untared, the chips' rest readings
 (gravity's projection through the grasp's own tilt, each chip's bias) would be mixed too.
+
+Measured on Experiment 2 (sixth session): R = 0.5 lowered the unseen average on both
+training seeds tried (56.5 and 42.9 %, against 61.3 and 48.2 % without), R = 0.8 to
+50.0 %: it gained along x and lost more along y. Off by default.
 """
 
 from __future__ import annotations

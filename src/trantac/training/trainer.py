@@ -164,9 +164,10 @@ class Trainer:
         return mirror_batch(batch, pick.to(self.device))
 
     def _augment_imu(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> None:
-        """Scale each sample's IMU windows by a random gain (TrainConfig.imu_gain_range)
-        and add a random chip bias (imu_bias_std), drawn for the global batch from (seed,
-        step) so that they are the same under DDP and after a resume."""
+        """Scale each sample's IMU windows by a random gain (TrainConfig.imu_gain_range),
+        mix its turns across the gripper axes (imu_tilt_mix) and add a random chip bias
+        (imu_bias_std), drawn for the global batch from (seed, step) so that they are the
+        same under DDP and after a resume."""
         if not self.pcfg.uses_imu:
             return
         lo, hi = self.tcfg.imu_gain_range
