@@ -20,7 +20,7 @@ from pathlib import Path
 
 from trantac.evaluation.protocol import OBJECTS, Exp2Config
 from trantac.evaluation.report import write_json
-from trantac.evaluation.run import EvalRun, evaluate
+from trantac.evaluation.run import EvalRun, combine, evaluate_run
 from trantac.runtime import LoopConfig
 
 GOALS = {"trained_min": 90.0, "unseen_min": 75.0, "controls_max": 35.0}  # issue 5, in %
@@ -77,6 +77,7 @@ def collect_stage(path: Path, n: int, seed: int, progress: bool) -> dict:
     stats = collect(path, ccfg, progress=progress)
     stats["already"] = have
     stats["yaw_misalignment_rad"] = ccfg.yaw_misalignment
+    stats["wrong_start_prob"] = ccfg.wrong_start_prob
     return stats
 
 
@@ -94,6 +95,29 @@ def train_stage(data: Path, out: Path, variant: str, steps: int | None, seed: in
     return Trainer(pcfg, tcfg, ds, out).train()
 
 
+def control_stage(data: Path, out: Path, variant: str, steps: int | None, seed: int, progress: bool,
+                  exp2: Exp2Config, exp2_dir: Path) -> tuple[Path, dict, dict, str, dict]:
+    """Train a control policy, then run its Experiment 2 with one worker (in a worker
+    process beside the tactile training); returns (path, summary, meta, table, times)."""
+    from trantac.evaluation.exp2 import PretrainedPolicy
+
+    t = time.perf_counter()
+    path = train_stage(data, out, variant, steps, seed, progress)
+    t_train = time.perf_counter() - t
+    summary, meta, table = evaluate_run(EvalRun(variant, PretrainedPolicy(str(path)), exp2), exp2_dir, 1, False)
+    return path, summary, meta, table, {f"{variant}_train_s": t_train, f"{variant}_exp2_s": time.perf_counter() - t - t_train}
+
+
+def _main_runs(cfg: DemoConfig, tactile: Path, ccfg: Exp2Config) -> list[EvalRun]:
+    """The tactile policy's Experiment 2 and, if asked for, its IMU-zeroed twin."""
+    from trantac.evaluation.exp2 import PretrainedPolicy
+
+    runs = [EvalRun("tactile", PretrainedPolicy(str(tactile)), cfg.exp2)]
+    if cfg.controls in ("zeroed", "all"):
+        runs.append(EvalRun("imu_zeroed", PretrainedPolicy(str(tactile), zero_imu=True), ccfg))
+    return runs
+
+
 def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=print) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -107,37 +131,56 @@ def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=p
 
     t = time.perf_counter()
     echo("[2/4] training the tactile policy (cpu preset)")
+    from trantac.evaluation.exp2 import PretrainedPolicy
+
+    ccfg = cfg.control_exp2 or cfg.exp2
     variants = ("tactile", "proprio") if cfg.controls == "all" else ("tactile",)
     parallel = len(variants) > 1 and cfg.workers > 1
     if len(variants) > 1:
-        echo("      and the proprio control (ee pose only, no touch)" + (" beside it" if parallel else " after it"))
+        echo("      and the proprio control (ee pose only, no touch)" +
+             (" beside it, then the control's Experiment 2 on that core" if parallel else " after it"))
     # two progress bars from two processes would overwrite each other: the control's is off
-    args = [(out / "demos.zarr", out / v, v, cfg.train_steps, cfg.seed, progress and (v == "tactile" or not parallel))
-            for v in variants]
+    args = {v: (out / "demos.zarr", out / v, v, cfg.train_steps, cfg.seed, progress and (v == "tactile" or not parallel))
+            for v in variants}
+    done: dict[str, tuple[dict, dict]] = {}
+    tables: dict[str, str] = {}
     if parallel:
-        # Each trainer runs on one core (TrainConfig.num_threads), so the control trains
-        # beside the main policy in a second process at almost no extra wall time.
+        # Each trainer runs on one core (TrainConfig.num_threads). The proprio control trains
+        # in a second process about 3x faster than the tactile policy (no IMU encoder), so
+        # that process then runs the control's Experiment 2 (one worker) on the core that
+        # would otherwise sit idle until the tactile policy is done (-170 s of 30 min).
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn")) as pool:
-            paths = list(pool.map(train_stage, *zip(*args)))
+            control = pool.submit(control_stage, *args["proprio"], ccfg, out / "exp2")
+            tactile = pool.submit(train_stage, *args["tactile"]).result()
+            times["train_s"] = time.perf_counter() - t
+            t = time.perf_counter()
+            echo("[3/4] Experiment 2")
+            main = _main_runs(cfg, tactile, ccfg)
+            for run in main:
+                summary, meta, tables[run.name] = evaluate_run(run, out / "exp2", cfg.workers, progress)
+                done[run.name] = (summary, meta)
+            proprio, p_summary, p_meta, tables["proprio"], p_times = control.result()
+        done["proprio"] = (p_summary, p_meta)
+        times.update(p_times)
     else:
-        paths = [train_stage(*a) for a in args]
-    tactile, proprio = paths[0], (paths[1] if len(paths) > 1 else None)
-    times["train_s"] = time.perf_counter() - t
-
-    t = time.perf_counter()
-    echo("[3/4] Experiment 2")
-    from trantac.evaluation.exp2 import PretrainedPolicy
-
-    runs = [EvalRun("tactile", PretrainedPolicy(str(tactile)), cfg.exp2)]
-    ccfg = cfg.control_exp2 or cfg.exp2
-    if cfg.controls in ("zeroed", "all"):
-        runs.append(EvalRun("imu_zeroed", PretrainedPolicy(str(tactile), zero_imu=True), ccfg))
-    if proprio is not None:
-        runs.append(EvalRun("proprio", PretrainedPolicy(str(proprio)), ccfg))
-    summaries = evaluate(runs, out / "exp2", workers=cfg.workers, progress=progress, echo=echo)
+        paths = [train_stage(*args[v]) for v in variants]
+        tactile, proprio = paths[0], (paths[1] if len(paths) > 1 else None)
+        times["train_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        echo("[3/4] Experiment 2")
+        runs = _main_runs(cfg, tactile, ccfg)
+        if proprio is not None:
+            runs.append(EvalRun("proprio", PretrainedPolicy(str(proprio)), ccfg))
+        for run in runs:
+            summary, meta, tables[run.name] = evaluate_run(run, out / "exp2", cfg.workers, progress)
+            done[run.name] = (summary, meta)
+    for name in done:
+        echo(tables[name])
+        echo("")
+    summaries = combine(done, out / "exp2")
     times["exp2_s"] = time.perf_counter() - t
     times["total_s"] = time.perf_counter() - t_all
 

@@ -24,29 +24,47 @@ class EvalRun:
     cfg: Exp2Config
 
 
-def evaluate(runs: list[EvalRun], out_dir: str | Path, workers: int = 1, progress: bool = True,
-             render: bool | None = None, echo=print) -> dict:
-    """Run each EvalRun, print its table, write files; returns {name: summary}."""
+def evaluate_run(run: EvalRun, out_dir: str | Path, workers: int = 1, progress: bool = True,
+                 render: bool | None = None) -> tuple[dict, dict, str]:
+    """Run one EvalRun and write its <name>.csv/.json; returns (summary, meta, table text).
+    Safe to call in a worker process (the demo evaluates the proprio control there while
+    the tactile policy is still training): nothing is printed, the caller echoes the table."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    summaries, meta = {}, {}
-    for run in runs:
-        desc = run.policy.describe()
-        need_render = desc["variant"] in ("trantac", "vision", "vision_force") if render is None else render
-        res, wall = run_exp2(run.cfg, run.policy, SimWorldFactory(render=need_render), workers=workers,
-                             progress=progress, desc=run.name)
-        m = {"policy": desc, "wall_s": wall, "workers": workers, "config": _cfg_dict(run.cfg),
-             "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        summaries[run.name] = save_run(res, out, run.name, m)
-        meta[run.name] = m
-        echo(format_table(summaries[run.name], title=f"Experiment 2: {run.name} ({desc['variant']}"
-                          f"{', IMU zeroed' if run.policy.zero_imu else ''}), {len(res)} rollouts, {wall:.0f} s"))
-        echo("")
+    desc = run.policy.describe()
+    need_render = desc["variant"] in ("trantac", "vision", "vision_force") if render is None else render
+    res, wall = run_exp2(run.cfg, run.policy, SimWorldFactory(render=need_render), workers=workers,
+                         progress=progress, desc=run.name)
+    meta = {"policy": desc, "wall_s": wall, "workers": workers, "config": _cfg_dict(run.cfg),
+            "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    summary = save_run(res, out, run.name, meta)
+    table = format_table(summary, title=f"Experiment 2: {run.name} ({desc['variant']}"
+                         f"{', IMU zeroed' if run.policy.zero_imu else ''}), {len(res)} rollouts, {wall:.0f} s")
+    return summary, meta, table
+
+
+def combine(done: dict[str, tuple[dict, dict]], out_dir: str | Path) -> dict:
+    """The combined plot and exp2_all.json of finished runs {name: (summary, meta)}, in
+    the order given; returns {name: summary}."""
+    out = Path(out_dir)
+    summaries = {k: v[0] for k, v in done.items()}
     plot(summaries, out / "exp2.png", title="Experiment 2 (simulated) vs paper Table III")
-    combined = {"runs": {k: {"meta": meta[k], "summary": v} for k, v in summaries.items()},
+    combined = {"runs": {k: {"meta": m, "summary": s} for k, (s, m) in done.items()},
                 "max_contact_force_n": max(s["max_contact_force_n"] for s in summaries.values())}
     write_json(combined, out / "exp2_all.json")
     return summaries
+
+
+def evaluate(runs: list[EvalRun], out_dir: str | Path, workers: int = 1, progress: bool = True,
+             render: bool | None = None, echo=print) -> dict:
+    """Run each EvalRun, print its table, write files; returns {name: summary}."""
+    done = {}
+    for run in runs:
+        summary, meta, table = evaluate_run(run, out_dir, workers, progress, render)
+        done[run.name] = (summary, meta)
+        echo(table)
+        echo("")
+    return combine(done, out_dir)
 
 
 def _cfg_dict(cfg: Exp2Config) -> dict:
