@@ -117,3 +117,40 @@ def test_window_end_helpers():
     assert rep.gaps == 1 and rep.missing_samples == 2 and rep.windows_spanning_gap == 1
     with pytest.raises(ValueError):
         tip_report(np.array([0.0, 0.0]), np.array([1.0]), np.array([2]), 3)
+
+
+def _store_with_events(tmp_path, events, n=20):
+    path = tmp_path / "e.zarr"
+    t = np.arange(400) * 1e-3
+    with EpisodeStore(path, fsync=False) as store:
+        with store.episode(META) as ep:
+            ep.add_imu("left", t, np.zeros((len(t), 6), np.int16))
+            ep.add_imu("right", t, np.zeros((len(t), 6), np.int16))
+            for k in range(n):
+                ep.add_frame(0.01 + 0.015 * k, ee_pos=[k, 0, 0], ee_quat=[1, 0, 0, 0], wrench=np.zeros(6),
+                             gripper=0.04, action=np.full(10, k, np.float32))
+            for tt, name in events:
+                ep.add_event(tt, name)
+    return path
+
+
+def test_mistake_spans_keep_their_actions_out_of_every_chunk(tmp_path):
+    """Frames 8-10 are a wrong slide: no sample's action chunk (Ta = 4) may hold them, and
+    the frames after them are kept (their observations still feel the mistake)."""
+    frame_t = 0.01 + 0.015 * np.arange(20)
+    path = _store_with_events(tmp_path, [(frame_t[8], "wrong_slide"), (frame_t[10], "wrong_slide_end"),
+                                         (frame_t[3], "contact")])
+    ds = WindowDataset(path, obs_horizon=2, action_horizon=4, imu_window=5)
+    assert ds.excluded == 6 and len(ds) == 14
+    starts = sorted(int(ds[i]["frame_index"]) for i in range(len(ds)))
+    assert starts == [0, 1, 2, 3, 4, 11, 12, 13, 14, 15, 16, 17, 18, 19]
+    for i in range(len(ds)):
+        assert not set(ds[i]["action"][:, 0].astype(int)) & {8, 9, 10}
+    assert len(WindowDataset(path, obs_horizon=2, action_horizon=4, imu_window=5, exclude_spans=())) == 20
+
+
+def test_an_unclosed_mistake_span_runs_to_the_episode_end(tmp_path):
+    frame_t = 0.01 + 0.015 * np.arange(20)
+    ds = WindowDataset(_store_with_events(tmp_path, [(frame_t[15], "wrong_slide")]), obs_horizon=2,
+                       action_horizon=4, imu_window=5)
+    assert sorted(int(ds[i]["frame_index"]) for i in range(len(ds))) == list(range(12))

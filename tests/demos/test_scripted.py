@@ -80,3 +80,35 @@ def test_press_frames_delay_the_slide_only(env):
     assert b.success
     assert tb["contact"] == ta["contact"]
     assert tb["slide"] - ta["slide"] == pytest.approx(3 / 24, abs=5e-4)  # frames fall on the IMU sample grid
+
+
+def test_a_wrong_start_slides_the_other_axis_then_corrects(env):
+    """wrong_start_prob = 1: after the touch the hand slides along the other hand axis for
+    1-2 mm, stops, then slides against the offset as usual and inserts."""
+    demo = ScriptedDemonstrator(DemonstratorConfig(wrong_start_prob=1.0))
+    frames = []
+    out = run_episode(env, demo, 3, "prism40", 2.0, "+x", on_frame=frames.append)
+    assert out.success, (out.events, out.stage)
+    names = [e["name"] for e in out.events]
+    assert names[:4] == ["contact", "wrong_slide", "wrong_slide_end", "slide"], names
+    ev = {e["name"]: e for e in out.events}
+    wrong, right = np.array(ev["wrong_slide"]["direction_gripper"]), np.array(ev["slide"]["direction_gripper"])
+    assert abs(wrong @ OFFSET_AXIS["+x"]) == 0.0 and abs(wrong[1]) == 1.0  # along y
+    assert right @ OFFSET_AXIS["+x"] == -1.0
+    assert 1e-3 <= ev["wrong_slide_end"]["slid_m"] <= 2.2e-3
+    # the hand did move along y meanwhile (commanded targets, gripper frame)
+    R = np.stack([frames[0].obs["observation.state.ee_pose"][3:6], frames[0].obs["observation.state.ee_pose"][6:9]], 1)
+    at = {f.t: R.T @ f.action[:3] for f in frames}
+    dy = at[ev["wrong_slide_end"]["t"]][1] - at[ev["wrong_slide"]["t"]][1]
+    assert abs(dy) > 0.8e-3 and np.sign(dy) == wrong[1]
+    # without it, the same seed gives the default episode
+    base = run_episode(env, ScriptedDemonstrator(), 3, "prism40", 2.0, "+x")
+    again = run_episode(env, ScriptedDemonstrator(DemonstratorConfig(wrong_start_prob=0.0)), 3, "prism40", 2.0, "+x")
+    assert base.frames == again.frames
+
+
+def test_wrong_start_config_validates():
+    with pytest.raises(ValueError):
+        DemonstratorConfig(wrong_start_prob=1.5)
+    with pytest.raises(ValueError):
+        DemonstratorConfig(wrong_start_dist=(2e-3, 1e-3))

@@ -41,6 +41,10 @@ class CollectConfig:
     # and unseen objects meet it (docs/policy.md, fifth session). Experiment 2's starts
     # are programmed and stay aligned.
     yaw_misalignment: float = 0.03
+    # Probability per episode of a wrong start by the scripted demonstrator (1-2 mm along
+    # the wrong hand axis, then the correction; DemonstratorConfig.wrong_start_prob). The
+    # wrong slide itself never becomes a training label (WindowDataset's exclude_spans).
+    wrong_start_prob: float = 0.0
 
     def __post_init__(self) -> None:
         from trantac.sim.config import check_yaw_misalignment  # keeps mujoco out of the import
@@ -52,6 +56,8 @@ class CollectConfig:
             raise ValueError("episodes must be >= 1")
         if self.retries < 0:
             raise ValueError("retries must be >= 0")
+        if not 0.0 <= self.wrong_start_prob <= 1.0:
+            raise ValueError(f"wrong_start_prob must be in [0, 1], got {self.wrong_start_prob}")
         bad = set(self.directions) - set(DIRECTIONS)
         if bad or not self.directions:
             raise ValueError(f"directions must be a subset of {DIRECTIONS}, got {self.directions}")
@@ -114,10 +120,11 @@ def collect(out: str | os.PathLike, cfg: CollectConfig, agent_factory: Callable[
     from tqdm import tqdm
 
     from trantac.demos.rollout import make_env
-    from trantac.demos.scripted import ScriptedDemonstrator
+    from trantac.demos.scripted import DemonstratorConfig, ScriptedDemonstrator
 
     env = make_env(render=cfg.images, yaw_misalignment=cfg.yaw_misalignment)
-    agent = agent_factory() if agent_factory else ScriptedDemonstrator()
+    agent = (agent_factory() if agent_factory
+             else ScriptedDemonstrator(DemonstratorConfig(wrong_start_prob=cfg.wrong_start_prob)))
     agent_cfg = dataclasses.asdict(agent.cfg) if dataclasses.is_dataclass(getattr(agent, "cfg", None)) else {}
     t0 = time.perf_counter()
     stats = {"committed": 0, "dropped": 0, "failures_kept": 0, "max_contact_force_n": 0.0}

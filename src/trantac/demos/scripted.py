@@ -68,17 +68,30 @@ class DemonstratorConfig:
     max_tilt: float = 0.025  # rad of object tilt in the grasp at which the slide pauses
     seen_clearance: float = 0.4e-3  # m: centred this well, the object is seen to be over the opening
     retries: int = 1
+    # A wrong start: with this probability per episode the hand first slides along the
+    # other axis of the hand (random sign) for `wrong_start_dist`, feels no drop, stops for
+    # `wrong_start_pause` frames and then slides the right way, as a person misjudging a
+    # 1-3 mm offset by eye does. It shows the policy what a touch feels like while the hand
+    # drags the object the wrong way (the friction turns it about the other axis) and what to
+    # do then; the frames whose action chunk holds the wrong slide are kept out of training
+    # (the "wrong_slide" event; WindowDataset(exclude_events=...)). 0: never (the default).
+    wrong_start_prob: float = 0.0
+    wrong_start_dist: tuple[float, float] = (1.0e-3, 2.0e-3)  # m
+    wrong_start_pause: tuple[int, int] = (2, 4)  # frames
     max_time: float = 8.0  # s: give up (a failure that the evaluation counts)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
 
     def __post_init__(self) -> None:
         for name in ("approach_speed", "slide_speed", "insert_speed", "tremor_amp", "tremor_hz",
-                     "press_force", "reaction_frames", "pause_frames", "press_frames", "hold_frames"):
+                     "press_force", "reaction_frames", "pause_frames", "press_frames", "hold_frames",
+                     "wrong_start_dist", "wrong_start_pause"):
             lo, hi = getattr(self, name)
             if not 0 <= lo <= hi:
                 raise ValueError(f"{name} must be an ordered non-negative range, got {(lo, hi)}")
         if self.press_force[1] >= self.max_force:
             raise ValueError("press_force must stay below max_force")
+        if not 0.0 <= self.wrong_start_prob <= 1.0:
+            raise ValueError(f"wrong_start_prob must be in [0, 1], got {self.wrong_start_prob}")
         if self.max_time <= 0 or self.depart_drop <= 0:
             raise ValueError("max_time and depart_drop must be positive")
 
@@ -113,6 +126,12 @@ class ScriptedDemonstrator:
         self.tremor = [(u(c.tremor_amp), u(c.tremor_hz), rng.uniform(0, 2 * np.pi, 3)) for _ in range(2)]
         # drawn last, so that the draws above (and so the default episodes) do not change
         self.pauses[0] += int(rng.integers(c.press_frames[0], c.press_frames[1] + 1))
+        # drawn only when asked for, so that the default episodes stay as they were
+        self.wrong = None  # (sign, distance m, pause frames) of a wrong start, or None
+        if c.wrong_start_prob > 0 and rng.uniform() < c.wrong_start_prob:
+            self.wrong = (float(rng.choice([-1.0, 1.0])), u(c.wrong_start_dist),
+                          int(rng.integers(c.wrong_start_pause[0], c.wrong_start_pause[1] + 1)))
+        self.sliding_wrong = False
         self.dt = float(frame_dt)
         pose = np.asarray(obs["observation.state.ee_pose"], dtype=np.float64)
         self.rot6d = pose[3:9].copy()
@@ -257,10 +276,17 @@ class ScriptedDemonstrator:
                 corr = np.asarray(priv["correction_gripper"], dtype=np.float64)[:2]
                 axis = int(np.argmax(np.abs(corr)))
                 d = np.zeros(3)
-                d[axis] = np.sign(corr[axis])
+                if self.wrong is not None:  # misjudged: along the other axis first
+                    sign, dist, _ = self.wrong
+                    d[1 - axis] = sign
+                    self.slide_max = dist
+                    self.sliding_wrong = True
+                    self._event("wrong_slide", direction_gripper=d.tolist())
+                else:
+                    d[axis] = np.sign(corr[axis])
+                    self.slide_max = abs(corr[axis]) + 2e-3
+                    self._event("slide", direction_gripper=d.tolist())
                 self.slide_dir = self.R @ d
-                self.slide_max = abs(corr[axis]) + 2e-3
-                self._event("slide", direction_gripper=d.tolist())
                 self._to("slide")
         elif s == "slide":
             if self._tilt0 is None:
@@ -294,8 +320,17 @@ class ScriptedDemonstrator:
             seen = float(np.max(np.abs(corr))) < float(priv.get("clearance", self.cfg.seen_clearance))
             if felt or seen:
                 cue = ("felt-imu" if rang else "felt-drop") if felt else "seen"
+                if self.sliding_wrong:  # (at a corner) it went in anyway: the wrong slide ends here
+                    self._event("wrong_slide_end", slid_m=self.slid, cue=cue)
+                    self.sliding_wrong, self.wrong = False, None
                 self._event("edge_left", slid_m=self.slid, drop_m=dropped, jolt=jolt, cue=cue)
                 self._to("enter", self.pauses[1])
+            elif self.sliding_wrong and self.slid > self.slide_max:
+                # no drop where one was expected: stop, think, then go the right way
+                self._event("wrong_slide_end", slid_m=self.slid)
+                self.sliding_wrong, self.slid = False, 0.0
+                self._to("localise", self.wrong[2])
+                self.wrong = None
             elif self.slid > self.slide_max:
                 # a person who slid too far without feeling the drop lifts and tries again
                 self._event("edge_not_felt", slid_m=self.slid)
