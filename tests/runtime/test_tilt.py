@@ -137,6 +137,24 @@ def test_releases_once_straight_and_leaves_small_tilts_alone():
     assert quiet.active_ticks == 0
 
 
+def test_a_band_of_its_own_about_x():
+    """dead_band_x_rad narrows the band about gripper x only: 10 mrad about x is held back
+    with a 5 mrad x band and left alone with the default; 30 mrad about y stays inside."""
+    r = geo.quat_to_mat(DOWN_Q)
+    for band_x, acts in ((None, False), (0.005, True)):
+        guard = TiltGuard(TiltGuardConfig(dead_band_x_rad=band_x))
+        _fed(guard, (0.01, 0.0))
+        for i in range(20):  # about +x: the bottom is at -y, the hand runs to +y
+            guard.apply(r[:, 1] * 1e-4 * i, DOWN_Q, 0.004)
+        assert (guard.active_ticks > 0) == acts
+    guard = TiltGuard(TiltGuardConfig(dead_band_x_rad=0.005))
+    _fed(guard, (0.0, 0.03))
+    guard.apply(np.zeros(3), DOWN_Q, 0.004)
+    assert guard.active_ticks == 0
+    with pytest.raises(ValueError):
+        TiltGuardConfig(dead_band_x_rad=0.0)
+
+
 def test_disabled_and_broken_windows():
     guard = TiltGuard(TiltGuardConfig(enabled=False))
     _fed(guard, (0.1, 0.1))

@@ -74,7 +74,10 @@ class DemonstratorConfig:
     # 1-3 mm offset by eye does. It shows the policy what a touch feels like while the hand
     # drags the object the wrong way (the friction turns it about the other axis) and what to
     # do then; the frames whose action chunk holds the wrong slide are kept out of training
-    # (the "wrong_slide" event; WindowDataset(exclude_events=...)). 0: never (the default).
+    # (the "wrong_slide" event; WindowDataset(exclude_spans=...)). 0: never (the default).
+    # Measured (docs/BENCHMARKS.md, seventh session; 40 demos, seed 0): 0.35 gave unseen
+    # 51.2 % and 0.5 gave 40.5 %, against 61.9 % without; the policies' first move on the
+    # round objects' x touches stayed along y and more of them ran away along it.
     wrong_start_prob: float = 0.0
     wrong_start_dist: tuple[float, float] = (1.0e-3, 2.0e-3)  # m
     wrong_start_pause: tuple[int, int] = (2, 4)  # frames

@@ -58,6 +58,11 @@ class TiltGuardConfig:
     # demonstrator's max_tilt) normal slides on the trained prism were held back (22/24);
     # 35 mrad keeps them (24/24) and still holds the worst contact force to 3.5 N.
     dead_band_rad: float = 0.035
+    # The band about gripper x alone, if set (None: dead_band_rad). The grasp is ~7x
+    # stiffer about x (the pads' bending and shear, 1.97 N m/rad for the 15 mm prism) than
+    # about y (their torsion, 0.29; TipParams.lumped_table), so the same drag torque turns
+    # the object ~7x less about x: 5 mrad about x is the torque of 35 about y.
+    dead_band_x_rad: float | None = None
     # While tilted the admittance presses at this fraction of its setpoint: a lighter
     # press lets the caught edge slip (friction ~ press) instead of turning the object further.
     eased_press_fraction: float = 0.4
@@ -72,6 +77,8 @@ class TiltGuardConfig:
     sample_rate_hz: float = 3500.0  # IMU output rate (the gyro's time step)
 
     def __post_init__(self) -> None:
+        if self.dead_band_x_rad is not None and self.dead_band_x_rad <= 0:
+            raise ValueError("dead_band_x_rad must be > 0 (or None)")
         if self.dead_band_rad <= 0 or self.release_speed_m_s <= 0:
             raise ValueError("dead_band_rad and release_speed_m_s must be > 0")
         if not 0 < self.eased_press_fraction <= 1:
@@ -146,7 +153,8 @@ class TiltGuard:
         if not cfg.enabled:
             return pos.copy()
         r = rot.quat_to_matrix1(quat)  # columns: gripper x, y, z in the world
-        band = cfg.dead_band_rad
+        band = np.array([cfg.dead_band_rad if cfg.dead_band_x_rad is None else cfg.dead_band_x_rad,
+                         cfg.dead_band_rad])  # about gripper (x, y)
         excess = np.sign(self.tilt) * np.maximum(np.abs(self.tilt) - band, 0.0)
         over = bool(np.any(excess != 0.0))
         if over:
