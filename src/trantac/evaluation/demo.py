@@ -2,7 +2,9 @@
 
     collect N scripted demonstrations on prism40 (trantac.data.record.collect)
  -> train the `tactile` policy with the cpu preset (trantac.training.Trainer)
- -> [optionally train the `proprio` control: ee pose only, no touch]
+ -> [optionally train the `proprio` control: ee pose only, no touch; with 2 workers it
+    trains in a second process and runs its own Experiment 2 there, one worker, while
+    the tactile policy is still training]
  -> Experiment 2 on all objects, plus the IMU-zeroed control (trantac.evaluation)
  -> the paper's table beside ours, results.json (with the largest contact force).
 
@@ -142,8 +144,14 @@ def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=p
     # two progress bars from two processes would overwrite each other: the control's is off
     args = {v: (out / "demos.zarr", out / v, v, cfg.train_steps, cfg.seed, progress and (v == "tactile" or not parallel))
             for v in variants}
-    done: dict[str, tuple[dict, dict]] = {}
-    tables: dict[str, str] = {}
+    done: dict[str, tuple[dict, dict]] = {}  # name -> (summary, meta), in the tables' order
+
+    def evaluate_all(runs: list[EvalRun]) -> None:
+        for run in runs:
+            summary, meta, table = evaluate_run(run, out / "exp2", cfg.workers, progress)
+            done[run.name] = (summary, meta)
+            echo(table + "\n")
+
     if parallel:
         # Each trainer runs on one core (TrainConfig.num_threads). The proprio control trains
         # in a second process about 3x faster than the tactile policy (no IMU encoder), so
@@ -158,12 +166,10 @@ def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=p
             times["train_s"] = time.perf_counter() - t
             t = time.perf_counter()
             echo("[3/4] Experiment 2")
-            main = _main_runs(cfg, tactile, ccfg)
-            for run in main:
-                summary, meta, tables[run.name] = evaluate_run(run, out / "exp2", cfg.workers, progress)
-                done[run.name] = (summary, meta)
-            proprio, p_summary, p_meta, tables["proprio"], p_times = control.result()
+            evaluate_all(_main_runs(cfg, tactile, ccfg))
+            _, p_summary, p_meta, p_table, p_times = control.result()
         done["proprio"] = (p_summary, p_meta)
+        echo(p_table + "\n")
         times.update(p_times)
     else:
         paths = [train_stage(*args[v]) for v in variants]
@@ -174,12 +180,7 @@ def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=p
         runs = _main_runs(cfg, tactile, ccfg)
         if proprio is not None:
             runs.append(EvalRun("proprio", PretrainedPolicy(str(proprio)), ccfg))
-        for run in runs:
-            summary, meta, tables[run.name] = evaluate_run(run, out / "exp2", cfg.workers, progress)
-            done[run.name] = (summary, meta)
-    for name in done:
-        echo(tables[name])
-        echo("")
+        evaluate_all(runs)
     summaries = combine(done, out / "exp2")
     times["exp2_s"] = time.perf_counter() - t
     times["total_s"] = time.perf_counter() - t_all
