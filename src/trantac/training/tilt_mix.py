@@ -35,8 +35,8 @@ The windows must be tared (PolicyConfig.imu_tare): untared, the chips' rest read
 Measured on Experiment 2 (sixth session): R = 0.5 lowered the unseen average on both
 training seeds tried (56.5 and 42.9 %, against 61.3 and 48.2 % without), R = 0.8 to
 50.0 %: it gained along x and lost more along y. R = 0.15 (seventh session, seed 0): 64.3 %
-against 61.9 %, the 4 cm round objects up by 20-25 points, the USB plug down by 17; within
-one standard error on one seed, so still off by default.
+against 61.9 %, the 4 cm round objects up by 20-25 points, the USB plug down by 17; on
+seed 1 46.4 % against 48.2 %: no effect over two seeds. Off by default.
 """
 
 from __future__ import annotations
