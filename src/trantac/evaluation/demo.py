@@ -22,7 +22,7 @@ from pathlib import Path
 
 from trantac.evaluation.protocol import OBJECTS, Exp2Config
 from trantac.evaluation.report import write_json
-from trantac.evaluation.run import EvalRun, combine, evaluate_run
+from trantac.evaluation.run import EvalRun, combine, evaluate_run, evaluate_runs
 from trantac.runtime import LoopConfig
 
 GOALS = {"trained_min": 90.0, "unseen_min": 75.0, "controls_max": 35.0}  # issue 5, in %
@@ -147,10 +147,7 @@ def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=p
     done: dict[str, tuple[dict, dict]] = {}  # name -> (summary, meta), in the tables' order
 
     def evaluate_all(runs: list[EvalRun]) -> None:
-        for run in runs:
-            summary, meta, table = evaluate_run(run, out / "exp2", cfg.workers, progress)
-            done[run.name] = (summary, meta)
-            echo(table + "\n")
+        done.update(evaluate_runs(runs, out / "exp2", cfg.workers, progress, echo=echo))
 
     if parallel:
         # Each trainer runs on one core (TrainConfig.num_threads). The proprio control trains

@@ -55,16 +55,24 @@ def combine(done: dict[str, tuple[dict, dict]], out_dir: str | Path) -> dict:
     return summaries
 
 
-def evaluate(runs: list[EvalRun], out_dir: str | Path, workers: int = 1, progress: bool = True,
-             render: bool | None = None, echo=print) -> dict:
-    """Run each EvalRun, print its table, write files; returns {name: summary}."""
+def evaluate_runs(runs: list[EvalRun], out_dir: str | Path, workers: int = 1, progress: bool = True,
+                  render: bool | None = None, echo=print) -> dict[str, tuple[dict, dict]]:
+    """Run each EvalRun, echo its table as it finishes, write its files; returns
+    {name: (summary, meta)} for `combine` (which the demo delays until its control's run,
+    evaluated in another process, is back)."""
     done = {}
     for run in runs:
         summary, meta, table = evaluate_run(run, out_dir, workers, progress, render)
         done[run.name] = (summary, meta)
         echo(table)
         echo("")
-    return combine(done, out_dir)
+    return done
+
+
+def evaluate(runs: list[EvalRun], out_dir: str | Path, workers: int = 1, progress: bool = True,
+             render: bool | None = None, echo=print) -> dict:
+    """Run each EvalRun, print its table, write files and the joint plot; returns {name: summary}."""
+    return combine(evaluate_runs(runs, out_dir, workers, progress, render, echo), out_dir)
 
 
 def _cfg_dict(cfg: Exp2Config) -> dict:
