@@ -30,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint-every", type=int, default=500, help="steps between checkpoints")
     p.add_argument("--episodes", help="comma-separated episode indices to train on (default all)")
     p.add_argument("--imu-patch", type=int, help="IMU samples per transformer token (1 = per sample)")
+    p.add_argument("--imu-view", choices=("tips", "lateral"),
+                   help="what the IMU encoder reads: each tip's six channels (tips, the paper) or the "
+                        "four lateral channels of both tips in the hand's axes (lateral; PolicyConfig.imu_view)")
     p.add_argument("--dropout", type=float, help="dropout of the encoders and fusion (cpu preset 0, paper 0.1)")
     p.add_argument("--imu-tilt-mix", type=float,
                    help="cross-axis tilt augmentation R in [0, 1) (trantac.training.tilt_mix; default off)")
@@ -56,6 +59,8 @@ def run(args: argparse.Namespace) -> int:
         overrides["imu_patch"] = args.imu_patch
     if args.dropout is not None:
         overrides["dropout"] = args.dropout
+    if args.imu_view is not None:
+        overrides["imu_view"] = args.imu_view
     if args.vision_pretrained:
         overrides.update(vision_pretrained=args.vision_pretrained, vision_backbone="resnet18")
     try:

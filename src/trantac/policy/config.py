@@ -22,6 +22,13 @@ from typing import Any
 # "policy trained without tactile input" control of Experiment 2; every variant also
 # conditions on the end-effector pose, as in the paper.
 IMU_KEYS = ("observation.imu.left", "observation.imu.right")
+IMU_VIEWS = ("tips", "lateral")
+# PolicyConfig.imu_view="lateral": chip channels (ax, ay, az, gx, gy, gz) and the sign that
+# brings the right chip's reading into the left chip's axes. The right chip is the left one
+# turned 180 degrees about the approach axis (trantac.sim.gripper.CHIP_AXES): its x and z
+# axes point the other way, its y (the approach axis) the same way. ax and az are the
+# specific force along gripper x and -y, gx and gz the rates about gripper x and -y.
+IMU_LATERAL = ((0, -1.0), (2, -1.0), (3, -1.0), (5, -1.0))
 IMAGE_KEY = "observation.image.wrist"
 POSE_KEY = "observation.state.ee_pose"
 WRENCH_KEY = "observation.state.wrench"
@@ -123,6 +130,20 @@ class PolicyConfig:
     # Normalised IMU values pass through asinh so that a contact transient many standard
     # deviations above the sensor noise keeps its sign and shape without saturating.
     imu_asinh: bool = True
+    # What the IMU encoder reads. "tips" (the paper): each tip's six channels, one token
+    # per tip. "lateral": one token of the four channels that a rigid turn or sideways
+    # motion of the held object moves on both chips alike, in the hand's axes (IMU_LATERAL:
+    # the specific force along gripper x and y, where a turn about y or x shows as
+    # gravity's projection, and the rates about x and y), averaged over the two tips. It
+    # leaves out the press along the approach axis, the squeeze and the pads' torsion,
+    # which depend on the held object's mass, grip and contact more than on the touched
+    # side. Measured (docs/policy.md, eighth session): a linear classifier trained on
+    # prism40's probe touches reads 70 of the 84 unseen closed-loop x touches on these four
+    # channels and 0 on all twelve; yet lateral policies inserted 29.2 and 42.9 % of the
+    # unseen rollouts (training seeds 0 and 1) against 61.9 and 48.2 % with "tips", and
+    # the seed-1 one still moved first along y after 36 of 48 x touches (four objects).
+    # Off by default.
+    imu_view: str = "tips"
     # Auxiliary touch loss (0: off): a small head on the IMU encoder's tokens alone
     # classifies which way the demonstration moves sideways over the action chunk (none,
     # +x, -x, +y, -y in the end-effector frame; "none" below `touch_aux_threshold` m), and
@@ -190,6 +211,8 @@ class PolicyConfig:
             raise ValueError(f"kernel_size must be odd (same padding), got {self.kernel_size}")
         if self.imu_dim % self.imu_heads or self.fusion_dim % self.fusion_heads:
             raise ValueError("imu_dim and fusion_dim must be divisible by their head counts")
+        if self.imu_view not in IMU_VIEWS:
+            raise ValueError(f"imu_view must be one of {IMU_VIEWS}, got {self.imu_view!r}")
         if not 0 <= self.imu_baseline < self.imu_window:
             raise ValueError(f"imu_baseline must be in [0, imu_window), got {self.imu_baseline}")
         if not 0 <= self.imu_tare <= self.imu_window:

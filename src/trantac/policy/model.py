@@ -23,7 +23,7 @@ import torch.nn.functional as F
 from diffusers import DDIMScheduler, DDPMScheduler
 from torch import nn
 
-from trantac.policy.config import ACTION_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WRENCH_KEY, PolicyConfig
+from trantac.policy.config import ACTION_KEY, IMAGE_KEY, IMU_KEYS, IMU_LATERAL, POSE_KEY, WRENCH_KEY, PolicyConfig
 from trantac.policy.encoders import FusionTransformer, ForceEncoder, IMUEncoder
 from trantac.policy.normalize import Normalizer
 from trantac.policy.unet import ConditionalUnet1D
@@ -55,9 +55,10 @@ class DiffusionPolicy(nn.Module):
                                         cfg.vision_pretrained if load_pretrained else "")
             modalities.append(_VISION)
         if cfg.uses_imu:
-            self.imu = IMUEncoder(cfg.imu_window, cfg.imu_channels, cfg.imu_dim, cfg.imu_layers,
+            channels = len(IMU_LATERAL) if cfg.imu_view == "lateral" else cfg.imu_channels
+            self.imu = IMUEncoder(cfg.imu_window, channels, cfg.imu_dim, cfg.imu_layers,
                                   cfg.imu_heads, cfg.imu_ff, cfg.imu_patch, cfg.dropout)
-            modalities += [_IMU, _IMU]
+            modalities += [_IMU] * self.imu_streams
         if cfg.uses_force:
             self.force = ForceEncoder(cfg.wrench_dim, cfg.force_dim)
             modalities.append(_FORCE)
@@ -76,7 +77,7 @@ class DiffusionPolicy(nn.Module):
             obs_dim = cfg.obs_horizon * cfg.vision_dim
         self.global_cond_dim = obs_dim + cfg.obs_horizon * cfg.pose_dim
         if cfg.uses_imu and cfg.touch_aux_weight > 0:  # see PolicyConfig.touch_aux_weight
-            self.touch_head = nn.Sequential(nn.Linear(cfg.obs_horizon * 2 * cfg.imu_dim, 128), nn.Mish(),
+            self.touch_head = nn.Sequential(nn.Linear(cfg.obs_horizon * self.imu_streams * cfg.imu_dim, 128), nn.Mish(),
                                             nn.Linear(128, len(TOUCH_CLASSES)))
         self.unet = ConditionalUnet1D(cfg.action_dim, self.global_cond_dim, cfg.down_dims,
                                       cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim)
@@ -88,6 +89,11 @@ class DiffusionPolicy(nn.Module):
         # A TorchScript trace of the U-Net for one batch size (see enable_fast_inference);
         # kept in a plain dict so it is neither a submodule nor in the state dict.
         self._fast: dict[int, torch.jit.ScriptModule] = {}
+
+    @property
+    def imu_streams(self) -> int:
+        """IMU tokens per observation step: one per tip, or one for PolicyConfig.imu_view="lateral"."""
+        return 1 if self.config.imu_view == "lateral" else 2
 
     def enable_fast_inference(self, batch_size: int = 1) -> None:
         """Trace the U-Net for `batch_size`: on CPU a chunk of small convolutions is bound
@@ -144,7 +150,7 @@ class DiffusionPolicy(nn.Module):
         return torch.where(lat.abs().amax(dim=1) < self.config.touch_aux_threshold, torch.zeros_like(label), label)
 
     def _encode(self, obs: Batch, zero_imu: bool = False) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """-> (FiLM condition (B, G), IMU tip tokens (B, To, 2, imu_dim) or None)."""
+        """-> (FiLM condition (B, G), IMU tokens (B, To, imu_streams, imu_dim) or None)."""
         cfg = self.config
         pose = self.normalizer.normalize(POSE_KEY, self.to_model_pose(self._check(obs, POSE_KEY, (cfg.pose_dim,))))
         b, to = pose.shape[:2]
@@ -156,12 +162,16 @@ class DiffusionPolicy(nn.Module):
         if cfg.uses_imu:
             w = [self.to_model_imu(self._check(obs, k, (cfg.imu_window, cfg.imu_channels))) for k in IMU_KEYS]
             x = torch.stack([self.normalizer.normalize(k, v) for k, v in zip(IMU_KEYS, w)], dim=2)
+            if cfg.imu_view == "lateral":  # (B, To, 1, W, 4): both tips in the hand's axes, averaged
+                x = torch.stack([0.5 * (x[:, :, 0, :, c] + sign * x[:, :, 1, :, c]) for c, sign in IMU_LATERAL],
+                                dim=-1)[:, :, None]
             if cfg.imu_asinh:
                 x = torch.asinh(x)
             if zero_imu:
                 x = torch.zeros_like(x)
-            tip = torch.arange(2, device=x.device).repeat(b * to)
-            imu_tok = self.imu(x.flatten(0, 2), tip).view(b, to, 2, -1)  # (B, To, 2, D)
+            n = self.imu_streams
+            tip = torch.arange(n, device=x.device).repeat(b * to)
+            imu_tok = self.imu(x.flatten(0, 2), tip).view(b, to, n, -1)  # (B, To, streams, D)
             parts.append(imu_tok)
         if cfg.uses_force:
             f = self.normalizer.normalize(WRENCH_KEY, self._check(obs, WRENCH_KEY, (cfg.wrench_dim,)))
