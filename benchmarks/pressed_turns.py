@@ -1,0 +1,60 @@
+"""How far does a touch turn the held object in the grasp, pressed and at rest?
+
+    .venv/bin/python benchmarks/pressed_turns.py [--objects prism40,cylinder40] [--seeds 3,4,5]
+
+Per object, start direction and seed (the object placed --delta mm onto the board beyond
+the opening's edge, as Experiment 2 places it): the hand descends at 5 mm/s in position control until the object-board
+contact force passes --press N, then holds that target for 1 s. Printed: the contact force
+and the object's turn in the grasp about gripper x and y (`SlotWorld.grasp_deflection`,
+relative to the same grasp just before the descent), in mrad. Privileged state: this says
+what the tips could feel at best, not what a policy reads.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def pressed_turn(world, obj: str, direction: str, seed: int, delta_mm: float, press_n: float) -> dict:
+    world.reset(seed, obj, delta_mm, direction)
+    pos, quat = world.ee_pose()
+    world.advance(350)  # 0.1 s at rest: the reference deflection (the grasp's own sag)
+    rest = world.grasp_deflection()
+    z = pos[2]
+    for _ in range(4000):  # 0.05 mm per 35 samples (10 ms): 5 mm/s
+        target = pos.copy()
+        target[2] = z
+        world.set_ee_target(target, quat)
+        world.advance(35)
+        if world.contact_force() > press_n:
+            break
+        z -= 5e-5
+    world.advance(3500)  # hold 1 s
+    d = world.grasp_deflection() - rest
+    return {"object": obj, "direction": direction, "seed": seed, "force_n": world.contact_force(),
+            "turn_x_mrad": 1e3 * d[3], "turn_y_mrad": 1e3 * d[4]}
+
+
+def main() -> None:
+    from trantac.sim.config import WorldConfig
+    from trantac.sim.world import SlotWorld
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--objects", default="prism40,cylinder40")
+    ap.add_argument("--directions", default="+x,-x,+y,-y")
+    ap.add_argument("--seeds", default="3,4,5")
+    ap.add_argument("--delta", type=float, default=2.0, help="mm onto the board beyond the edge")
+    ap.add_argument("--press", type=float, default=1.5, help="N: the contact force to stop the descent at")
+    args = ap.parse_args()
+    world = SlotWorld(WorldConfig(render=False))
+    print("object      start seed  force   turn about x   about y (mrad)")
+    for obj in args.objects.split(","):
+        for direction in args.directions.split(","):
+            for seed in (int(s) for s in args.seeds.split(",")):
+                r = pressed_turn(world, obj, direction, seed, args.delta, args.press)
+                print(f"{obj:11s} {direction:5s} {seed:4d}  {r['force_n']:.2f} N  {r['turn_x_mrad']:+8.2f}  "
+                      f"{r['turn_y_mrad']:+8.2f}")
+
+
+if __name__ == "__main__":
+    main()
