@@ -10,7 +10,7 @@ from _policy_tiny import tiny_data, tiny_policy, tiny_train
 from trantac.runtime.tilt import G, tilt_from_imu
 from trantac.sim.gripper import CHIP_AXES
 from trantac.training import TrainConfig, Trainer
-from trantac.training.tilt_mix import mix_tilt_axes
+from trantac.training.tilt_mix import mix_tilt_axes, touch_axis_mask
 
 LEFT, RIGHT = "observation.imu.left", "observation.imu.right"
 
@@ -84,3 +84,32 @@ def test_bad_settings_are_refused(tmp_path):
         TrainConfig(imu_tilt_mix=1.0)
     with pytest.raises(ValueError, match="imu_tare"):
         Trainer(tiny_policy("tactile").replace(imu_tare=0), tiny_train(steps=2, imu_tilt_mix=0.3), tiny_data(16), tmp_path)
+
+
+def test_touch_axis_mask_keeps_the_other_axis_turn_only():
+    labels = torch.tensor([0, 1, 2, 3, 4])  # none, +x, -x, +y, -y
+    torch.testing.assert_close(touch_axis_mask(labels),
+                               torch.tensor([[0.0, 0.0], [1, 0], [1, 0], [0, 1], [0, 1]]))
+    theta = np.linspace(0.0, 0.02, 100)  # an x touch: the object turns about y
+    b = _batch(np.zeros(100), theta)
+    r = torch.tensor([[0.5, 0.5]]) * touch_axis_mask(torch.tensor([1]))
+    mixed = mix_tilt_axes(b, r)
+    tilt = tilt_from_imu(mixed[LEFT][0, 0, -1, :3].numpy(), mixed[RIGHT][0, 0, -1, :3].numpy())
+    np.testing.assert_allclose(tilt, [0.5 * theta[-1], theta[-1]], atol=2e-4)  # rocks about x, y turn kept
+
+
+def test_trainer_mixes_by_touch_only_samples_that_move_sideways(tmp_path):
+    tr = Trainer(tiny_policy("tactile"), tiny_train(steps=4, imu_tilt_mix=0.5, imu_tilt_mix_by_touch=True,
+                                                    batch_size=16, symmetry="off"), tiny_data(32), tmp_path)
+    labels = torch.tensor([0, 1, 2, 3, 4, 0, 1, 3] * 2)  # what each sample's chunk does sideways
+    tr.policy.touch_labels = lambda action, pose: labels
+    raw = {k: v.clone() for k, v in tr.cache.batch(tr.sampler.indices(2)).items()}
+    got, _, _ = tr._local_batch(2)
+    d = {k: got[k] - raw[k] for k in (LEFT, RIGHT)}
+    az_gx, ax_gz = [2, 3], [0, 5]  # a turn about gripper x moves az and gx; one about y, ax and gz
+    for k in (LEFT, RIGHT):
+        assert not d[k][labels == 0].any()
+        assert not d[k][(labels == 1) | (labels == 2)][..., ax_gz].any()
+        assert d[k][(labels == 1) | (labels == 2)][..., az_gx].abs().sum() > 0
+        assert not d[k][labels >= 3][..., az_gx].any()
+        assert d[k][labels >= 3][..., ax_gz].abs().sum() > 0

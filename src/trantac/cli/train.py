@@ -36,6 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dropout", type=float, help="dropout of the encoders and fusion (cpu preset 0, paper 0.1)")
     p.add_argument("--imu-tilt-mix", type=float,
                    help="cross-axis tilt augmentation R in [0, 1) (trantac.training.tilt_mix; default off)")
+    p.add_argument("--imu-tilt-mix-by-touch", action="store_true",
+                   help="mix only into the axis the sample's touch does not turn (TrainConfig.imu_tilt_mix_by_touch)")
     p.add_argument("--vision-pretrained", help="torchvision resnet18 weights (.safetensors) for --preset paper")
     p.add_argument("--device", default="cpu", help="cpu or cuda")
     p.add_argument("--no-resume", action="store_true", help="refuse to continue an existing run in --out")
@@ -78,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
                             ("imu_tilt_mix", args.imu_tilt_mix)):
             if value is not None:
                 tset[name] = value
+        if args.imu_tilt_mix_by_touch:
+            tset["imu_tilt_mix_by_touch"] = True
         tcfg = TrainConfig(seed=args.seed, num_threads=args.threads, checkpoint_every=args.checkpoint_every,
                            progress=not args.no_progress, **tset)
         trainer = Trainer(pcfg, tcfg, ds, args.out, device=local_device(args.device), resume=not args.no_resume)

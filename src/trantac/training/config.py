@@ -58,6 +58,13 @@ class TrainConfig:
     # The prism turns about the touched edge's axis only, round and thin-gripped objects also
     # about the other one. Needs tared IMU windows (PolicyConfig.imu_tare).
     imu_tilt_mix: float = 0.0
+    # Mix only where the touch is (tilt_mix.touch_axis_mask): samples whose chunk moves along
+    # x get a turn about x (their x touch turns the object about y), those moving along y a
+    # turn about y, the rest nothing. On the prism a y touch also turns the object about y
+    # by up to +-4 mrad, by where the hand presses on the side's line contact
+    # (benchmarks/pressed_turns.py), and mixing that into its turn about x, the y touch's
+    # own sign, blurs what tells the two touches apart.
+    imu_tilt_mix_by_touch: bool = False
 
     def __post_init__(self) -> None:
         self.betas = tuple(float(b) for b in self.betas)

@@ -65,3 +65,13 @@ def mix_tilt_axes(batch: dict[str, torch.Tensor], r: torch.Tensor) -> dict[str, 
     out[IMU_KEYS[0]] = left + d
     out[IMU_KEYS[1]] = right - d
     return out
+
+
+def touch_axis_mask(labels: torch.Tensor) -> torch.Tensor:
+    """(B,) TOUCH_CLASSES indices ("none", "+x", "-x", "+y", "-y") -> (B, 2) factors for
+    r = (r1, r2) of mix_tilt_axes (TrainConfig.imu_tilt_mix_by_touch): a sample moving
+    along x keeps r1 (turn about x += r1 * turn about y, the turn its touch makes), one
+    moving along y keeps r2, a sample with no sideways motion keeps neither."""
+    x = (labels == 1) | (labels == 2)
+    y = (labels == 3) | (labels == 4)
+    return torch.stack([x, y], dim=1).float()

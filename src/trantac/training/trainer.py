@@ -28,7 +28,7 @@ from trantac.training.config import SYMMETRIES, TrainConfig
 from trantac.training.data import StepSampler, TensorCache, WindowDatasetLike
 from trantac.training.ema import EMA
 from trantac.training.symmetry import mirror_batch, mirrorable
-from trantac.training.tilt_mix import mix_tilt_axes
+from trantac.training.tilt_mix import mix_tilt_axes, touch_axis_mask
 
 
 class NonFiniteLossError(RuntimeError):
@@ -179,8 +179,10 @@ class Trainer:
         mix = self.tcfg.imu_tilt_mix
         if mix > 0:  # cross-axis tilt (trantac.training.tilt_mix), after the mirror
             gm = torch.Generator().manual_seed(self.tcfg.seed * 32_452_843 + step + 1)
-            r = torch.empty(n, 2).uniform_(-mix, mix, generator=gm)[sl]
-            batch.update(mix_tilt_axes(batch, r.to(self.device)))
+            r = torch.empty(n, 2).uniform_(-mix, mix, generator=gm)[sl].to(self.device)
+            if self.tcfg.imu_tilt_mix_by_touch:  # only into the axis the touch does not turn
+                r = r * touch_axis_mask(self.policy.touch_labels(batch[ACTION_KEY].float(), batch[POSE_KEY].float()))
+            batch.update(mix_tilt_axes(batch, r))
         std = self.tcfg.imu_bias_std
         if not any(std):
             return
