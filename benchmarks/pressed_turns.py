@@ -1,10 +1,11 @@
 """How far does a touch turn the held object in the grasp, pressed and at rest?
 
-    .venv/bin/python benchmarks/pressed_turns.py [--objects prism40,cylinder40] [--seeds 3,4,5]
+    .venv/bin/python benchmarks/pressed_turns.py [--objects prism40,cylinder40] \
+        [--seeds 3,4,5] [--delta 2] [--press 1.5]
 
 Per object, start direction and seed (the object placed --delta mm onto the board beyond
-the opening's edge, as Experiment 2 places it): the hand descends at 5 mm/s in position control until the object-board
-contact force passes --press N, then holds that target for 1 s. Printed: the contact force
+the opening's edge, as Experiment 2 places it): the hand descends at 5 mm/s in position
+control until the object-board contact force passes --press N, then holds that target 1 s. Printed: the contact force
 and the object's turn in the grasp about gripper x and y (`SlotWorld.grasp_deflection`,
 relative to the same grasp just before the descent), in mrad. Privileged state: this says
 what the tips could feel at best, not what a policy reads.

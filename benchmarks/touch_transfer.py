@@ -85,7 +85,8 @@ def _closed_loop(args: tuple[str, str]) -> list[dict]:
     for spec in cfg.specs():
         seen.clear()
         force: list[tuple[float, float]] = []
-        res = run_rollout(world, policy, spec, cfg, on_tick=lambda t, lp: force.append((world.time, world.contact_force())))
+        res = run_rollout(world, policy, spec, cfg,
+                          on_tick=lambda t, lp: force.append((world.time, world.contact_force())))
         f = np.array(force)
         touched = f[:, 1] > 0.05
         win = None

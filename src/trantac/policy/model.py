@@ -77,8 +77,8 @@ class DiffusionPolicy(nn.Module):
             obs_dim = cfg.obs_horizon * cfg.vision_dim
         self.global_cond_dim = obs_dim + cfg.obs_horizon * cfg.pose_dim
         if cfg.uses_imu and cfg.touch_aux_weight > 0:  # see PolicyConfig.touch_aux_weight
-            self.touch_head = nn.Sequential(nn.Linear(cfg.obs_horizon * self.imu_streams * cfg.imu_dim, 128), nn.Mish(),
-                                            nn.Linear(128, len(TOUCH_CLASSES)))
+            n_in = cfg.obs_horizon * self.imu_streams * cfg.imu_dim
+            self.touch_head = nn.Sequential(nn.Linear(n_in, 128), nn.Mish(), nn.Linear(128, len(TOUCH_CLASSES)))
         self.unet = ConditionalUnet1D(cfg.action_dim, self.global_cond_dim, cfg.down_dims,
                                       cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim)
         sched = dict(num_train_timesteps=cfg.num_train_timesteps, beta_schedule=cfg.beta_schedule,
