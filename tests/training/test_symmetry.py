@@ -98,5 +98,9 @@ def test_presets_mirror_only_the_variants_that_can_be_mirrored():
     assert preset_settings("cpu", make_config("proprio", "cpu"))["symmetry"] == "all"
     assert preset_settings("cpu", make_config("trantac", "cpu"))["symmetry"] == "off"
     assert preset_settings("paper", make_config("vision_force", "paper"))["symmetry"] == "off"
+    # the tilt mix only where there are tared IMU windows to mix
+    assert preset_settings("cpu", make_config("tactile", "cpu"))["imu_tilt_mix_by_touch"]
+    assert preset_settings("cpu", make_config("proprio", "cpu"))["imu_tilt_mix"] == 0.0
+    assert preset_settings("cpu", make_config("tactile", "cpu", imu_tare=0))["imu_tilt_mix"] == 0.0
     with pytest.raises(ValueError, match="preset"):
         preset_settings("gpu", make_config("tactile", "cpu"))

@@ -114,13 +114,21 @@ class TrainConfig:
 # tare and touch loss; docs/policy.md "Third session"). Bias augmentation (imu_bias_std)
 # is off: the presets' IMU tare removes each chip's bias, and a random offset per window
 # would teach the network to ignore the static tilt a press leaves in the readings.
-TRAIN_PRESETS = {"cpu": {"lr": 3e-4, "batch_size": 64, "steps": 6000, "symmetry": "all"},
-                 "paper": {"lr": 1e-4, "batch_size": 64, "steps": 50000, "warmup_steps": 500, "symmetry": "all"}}
+#
+# Both mix the held object's turn into the axis its touch does not turn (imu_tilt_mix 0.5,
+# by touch): unseen objects 67.9 / 58.9 % on training seeds 0 / 1 against 61.9 / 50.0 %
+# without, prism40 24/24 either way (docs/policy.md, "Eighth session"; paper preset
+# unmeasured). Variants without tared IMU windows skip it (preset_settings).
+_TOUCH_MIX = {"imu_tilt_mix": 0.5, "imu_tilt_mix_by_touch": True}
+TRAIN_PRESETS = {"cpu": {"lr": 3e-4, "batch_size": 64, "steps": 6000, "symmetry": "all", **_TOUCH_MIX},
+                 "paper": {"lr": 1e-4, "batch_size": 64, "steps": 50000, "warmup_steps": 500, "symmetry": "all",
+                           **_TOUCH_MIX}}
 
 
 def preset_settings(preset: str, policy_config) -> dict:
     """TRAIN_PRESETS[preset] for one policy config: the mirror augmentation is turned off
-    for the variants that read the wrist camera or the wrench, which are not symmetric."""
+    for the variants that read the wrist camera or the wrench, which are not symmetric,
+    and the tilt mix for those without tared IMU windows (nothing to mix)."""
     if preset not in TRAIN_PRESETS:
         raise ValueError(f"preset must be one of {sorted(TRAIN_PRESETS)}, got {preset!r}")
     from trantac.training.symmetry import mirrorable  # config stays free of torch at import
@@ -128,4 +136,6 @@ def preset_settings(preset: str, policy_config) -> dict:
     out = dict(TRAIN_PRESETS[preset])
     if not mirrorable(policy_config):
         out["symmetry"] = "off"
+    if not (policy_config.uses_imu and policy_config.imu_tare > 0):
+        out["imu_tilt_mix"], out["imu_tilt_mix_by_touch"] = 0.0, False
     return out
