@@ -56,7 +56,8 @@ class TrainConfig:
     # Cross-axis tilt augmentation (trantac.training.tilt_mix): per sample, mix each axis's
     # turn of the held object into the other's with coefficients drawn in [-R, R]; 0: off.
     # The prism turns about the touched edge's axis only, round and thin-gripped objects also
-    # about the other one. Needs tared IMU windows (PolicyConfig.imu_tare).
+    # about the other one. Needs tared IMU windows (PolicyConfig.imu_tare). The presets: 0.5,
+    # by touch (below).
     imu_tilt_mix: float = 0.0
     # Mix only where the touch is (tilt_mix.touch_axis_mask): samples whose chunk moves along
     # x get a turn about x (their x touch turns the object about y), those moving along y a

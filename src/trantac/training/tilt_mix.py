@@ -32,11 +32,15 @@ stays decidable; R >= 1 would make x and y touches indistinguishable and is refu
 The windows must be tared (PolicyConfig.imu_tare): untared, the chips' rest readings
 (gravity's projection through the grasp's own tilt, each chip's bias) would be mixed too.
 
-Measured on Experiment 2 (sixth session): R = 0.5 lowered the unseen average on both
-training seeds tried (56.5 and 42.9 %, against 61.3 and 48.2 % without), R = 0.8 to
-50.0 %: it gained along x and lost more along y. R = 0.15 (seventh session, seed 0): 64.3 %
-against 61.9 %, the 4 cm round objects up by 20-25 points, the USB plug down by 17; on
-seed 1 46.4 % against 48.2 %: no effect over two seeds. Off by default.
+Measured on Experiment 2. Mixed both ways for every sample (sixth session): R = 0.5
+lowered the unseen average on both training seeds tried (56.5 and 42.9 %, against 61.3 and
+48.2 % without), R = 0.8 to 50.0 %: it gained along x and lost more along y. R = 0.15
+(seventh session): 64.3 % and 46.4 % on seeds 0 and 1 against 61.9 and 50.0 %, no effect.
+On the prism a y touch also turns the object about y, by up to 4 mrad with a sign the grasp
+decides (benchmarks/pressed_turns.py), so mixing that into its turn about x blurred the one
+thing that marks it. Mixed only into the axis the sample's touch does not turn
+(`touch_axis_mask`, TrainConfig.imu_tilt_mix_by_touch; eighth session), R = 0.5: 67.9 and
+58.9 % on seeds 0 and 1 against 61.9 and 50.0 %. That is what the presets train with.
 """
 
 from __future__ import annotations
