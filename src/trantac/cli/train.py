@@ -35,9 +35,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "four lateral channels of both tips in the hand's axes (lateral; PolicyConfig.imu_view)")
     p.add_argument("--dropout", type=float, help="dropout of the encoders and fusion (cpu preset 0, paper 0.1)")
     p.add_argument("--imu-tilt-mix", type=float,
-                   help="cross-axis tilt augmentation R in [0, 1) (trantac.training.tilt_mix; default off)")
+                   help="cross-axis tilt augmentation R in [0, 1) (trantac.training.tilt_mix; the presets: "
+                        "0.5, by touch; 0 turns it off)")
     p.add_argument("--imu-tilt-mix-by-touch", action="store_true",
-                   help="mix only into the axis the sample's touch does not turn (TrainConfig.imu_tilt_mix_by_touch)")
+                   help="mix only into the axis the sample's touch does not turn (TrainConfig."
+                        "imu_tilt_mix_by_touch; on in the presets)")
     p.add_argument("--vision-pretrained", help="torchvision resnet18 weights (.safetensors) for --preset paper")
     p.add_argument("--device", default="cpu", help="cpu or cuda")
     p.add_argument("--no-resume", action="store_true", help="refuse to continue an existing run in --out")
