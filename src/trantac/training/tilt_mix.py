@@ -76,6 +76,9 @@ def touch_axis_mask(labels: torch.Tensor) -> torch.Tensor:
     r = (r1, r2) of mix_tilt_axes (TrainConfig.imu_tilt_mix_by_touch): a sample moving
     along x keeps r1 (turn about x += r1 * turn about y, the turn its touch makes), one
     moving along y keeps r2, a sample with no sideways motion keeps neither."""
-    x = (labels == 1) | (labels == 2)
-    y = (labels == 3) | (labels == 4)
-    return torch.stack([x, y], dim=1).float()
+    from trantac.policy.model import TOUCH_CLASSES
+
+    def moving(axis: str) -> torch.Tensor:
+        return (labels == TOUCH_CLASSES.index("+" + axis)) | (labels == TOUCH_CLASSES.index("-" + axis))
+
+    return torch.stack([moving("x"), moving("y")], dim=1).float()
