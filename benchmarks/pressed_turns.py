@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/pressed_turns.py [--objects prism40,cylinder40] \
         [--seeds 3,4,5] [--deltas 1,2,3] [--press 1.5]
 
-Per object, start direction and seed (the object placed --delta mm onto the board beyond
+Per object, delta, start direction and seed (the object placed each of --deltas mm onto the board beyond
 the opening's edge, as Experiment 2 places it): the hand descends at 5 mm/s in position
 control until the object-board contact force passes --press N, then holds that target 1 s. Printed: the contact force
 and the object's turn in the grasp about gripper x and y (`SlotWorld.grasp_deflection`,
