@@ -81,12 +81,14 @@ def summary(rows: list[dict], objects: list[str], deltas: list[float]) -> str:
         key = (r["object"], axis, r["delta_mm"])
         side[key].append(own * s * sign[axis])
         other[key].append(abs(cross))
-    lines = ["side-set turn / largest other turn, mrad   " + "  ".join(f"delta {d:g} mm  " for d in deltas)]
+    label, cell = 42, 14  # column widths: the row label, one delta's "+4.43 / 0.03"
+    lines = ["side-set turn / largest other turn, mrad".ljust(label)
+             + "  ".join(f"delta {d:g} mm".rjust(cell) for d in deltas)]
     for obj in objects:
         for axis in ("x", "y"):
-            cells = [f"{sum(side[k]) / len(side[k]):+6.2f} / {max(other[k]):4.2f}" if side[k] else "      -       "
+            cells = [(f"{sum(side[k]) / len(side[k]):+6.2f} / {max(other[k]):4.2f}" if side[k] else "-").rjust(cell)
                      for k in ((obj, axis, d) for d in deltas)]
-            lines.append(f"{obj:11s} {axis} touches                    " + "  ".join(cells))
+            lines.append(f"{obj:11s} {axis} touches".ljust(label) + "  ".join(cells))
     return "\n".join(lines)
 
 
