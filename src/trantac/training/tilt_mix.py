@@ -41,6 +41,8 @@ decides (benchmarks/pressed_turns.py), so mixing that into its turn about x blur
 thing that marks it. Mixed only into the axis the sample's touch does not turn
 (`touch_axis_mask`, TrainConfig.imu_tilt_mix_by_touch; eighth session), R = 0.5: 67.9 and
 58.9 % on seeds 0 and 1 against 61.9 and 50.0 %. That is what the presets train with.
+R = 0.3 by touch (ninth session, seeds 0-2): 67.3 / 61.3 / 66.7 % against 67.9 / 58.9 /
+64.9 % at 0.5, within the seed spread; it trades x starts for y starts.
 """
 
 from __future__ import annotations
