@@ -48,6 +48,19 @@ def test_touch_policy_succeeds_and_zeroed_imu_fails(tmp_path):
     assert (tmp_path / "exp2.png").stat().st_size > 1000
 
 
+def test_the_touch_settle_keeps_the_force_limit_and_the_successes():
+    """With the settle on (runtime/settle.py) the fake touch policy still inserts every
+    time under the limit: its held-back offset, left over once the peg has dropped into
+    the hole, once pulled the peg back under the fake board's edge (30 N)."""
+    from trantac.runtime import LoopConfig
+    from trantac.runtime.settle import SettleConfig
+
+    cfg = Exp2Config(**SMALL, loop=LoopConfig(settle=SettleConfig(enabled=True)))
+    res, _ = run_exp2(cfg, TouchPolicyFactory(), FakeSlotWorldFactory(), progress=False)
+    assert all(r.success for r in res) and all(r.settle_ticks > 0 for r in res)
+    assert max(r.max_contact_force_n for r in res) <= 1.1 * cfg.loop.admittance.force_limit_n
+
+
 def test_parallel_workers_give_the_same_results():
     cfg = Exp2Config(objects=("prism40",), deltas_mm=(2.0,), rollouts_per_cell=1, max_duration_s=2.0)
     one, _ = run_exp2(cfg, TouchPolicyFactory(), FakeSlotWorldFactory(), workers=1, progress=False)

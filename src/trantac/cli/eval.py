@@ -42,6 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--no-tilt-guard", action="store_true", help="run without the tilt guard (runtime/tilt.py), "
                    "to measure what it adds")
     e.add_argument("--tilt-dead-band", type=float, help="tilt guard dead band, rad (default 0.035)")
+    e.add_argument("--settle-hold", type=float, help="hold the hand still sideways for this many s after "
+                   "the first touch (runtime/settle.py; default: off; 0.125 was measured)")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
     e.set_defaults(func=run_exp2_cli)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
@@ -50,13 +52,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 def build_config(args):
     from trantac.evaluation.protocol import OBJECTS, Exp2Config
     from trantac.runtime import EnsembleConfig, LoopConfig
+    from trantac.runtime.settle import SettleConfig
     from trantac.runtime.tilt import TiltGuardConfig
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
     ens = EnsembleConfig(enabled=not args.no_ensemble, **({} if args.ensemble_m is None else {"m": args.ensemble_m}))
     band = {} if args.tilt_dead_band is None else {"dead_band_rad": args.tilt_dead_band}
     guard = TiltGuardConfig(enabled=not args.no_tilt_guard, **band)
-    loop = LoopConfig(latency=latency, ensemble=ens, interpolation=args.interpolation, tilt_guard=guard)
+    settle = SettleConfig() if args.settle_hold is None else SettleConfig(enabled=args.settle_hold > 0,
+                                                                          hold_s=args.settle_hold)  # 0: off
+    loop = LoopConfig(latency=latency, ensemble=ens, interpolation=args.interpolation, tilt_guard=guard,
+                      settle=settle)
     objects = tuple(args.objects.split(",")) if args.objects else OBJECTS
     deltas = tuple(float(d) for d in args.deltas.split(","))
     return Exp2Config(objects=objects, deltas_mm=deltas, rollouts_per_cell=args.rollouts_per_cell,

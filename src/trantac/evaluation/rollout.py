@@ -37,6 +37,7 @@ class RolloutResult:
     rejected_chunks: int
     tilt_guard_ticks: int = 0  # control ticks the tilt guard acted on (runtime/tilt.py)
     max_tilt_mrad: float = 0.0  # largest tilt of the held object the tips measured
+    settle_ticks: int = 0  # control ticks held still after the first touch (runtime/settle.py)
 
     def row(self) -> dict:
         return dataclasses.asdict(self)
@@ -97,4 +98,5 @@ def run_rollout(world, policy: PolicyLike, spec: RolloutSpec, cfg: Exp2Config,
         policy_calls=stats.policy_calls, inference_mean_s=summ["inference_mean_s"],
         hold_ticks=stats.hold_ticks, rejected_chunks=stats.rejected_chunks,
         tilt_guard_ticks=stats.tilt_guard_ticks, max_tilt_mrad=1e3 * stats.max_tilt_rad,
+        settle_ticks=stats.settle_ticks,
     )

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from trantac.runtime.admittance import AdmittanceConfig
 from trantac.runtime.ensemble import EnsembleConfig
 from trantac.runtime.safety import SafetyConfig
+from trantac.runtime.settle import SettleConfig
 from trantac.runtime.tilt import TiltGuardConfig
 
 
@@ -35,6 +36,7 @@ class LoopConfig:
     admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     tilt_guard: TiltGuardConfig = field(default_factory=TiltGuardConfig)  # reads the tips' IMU
+    settle: SettleConfig = field(default_factory=SettleConfig)  # a still moment after landing
 
     def __post_init__(self) -> None:
         for name in ("frame_hz", "policy_hz", "control_hz"):

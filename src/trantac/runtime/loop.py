@@ -3,14 +3,15 @@
 Per observation frame k (24 Hz) at t_k = t0 + k / frame_hz:
   assemble the observation at t_k -> runner.observe -> feed the watchdog;
   every `policy_every` frames (12 Hz) request a chunk for steps k .. k+Ta-1.
-Per control tick (500 Hz) at t:
+Per control tick (`control_hz`, 250 Hz) at t:
   release finished chunks into the ensembler (invalid ones -> hold);
   action_k = ensembled action of the current step k (recomputed each tick, so a chunk
   released mid-frame takes effect at once);
   desired = interpolation from the command at t_k to action_k, reached at t_{k+1};
   hold instead when the watchdog says stale or the last chunk was rejected;
   safety (workspace, speed) -> tilt guard (the held object's tilt, felt by the tips)
-  -> admittance (force limit) -> robot.set_ee_target.
+  -> touch settle (a still moment after the first touch) -> admittance (force limit)
+  -> robot.set_ee_target.
 The robot's `wait_until` is the only thing that passes time: simulation steps the
 physics there, hardware sleeps.
 """
@@ -32,6 +33,7 @@ from trantac.runtime.robot.base import Robot
 from trantac.runtime.rotations import approach_axis
 from trantac.runtime.safety import SafetyFilter, Watchdog, valid_chunk
 from trantac.runtime.scheduler import PolicyLike, SyncScheduler, ThreadScheduler
+from trantac.runtime.settle import TouchSettle
 from trantac.runtime.tactile.base import TactileSource
 from trantac.runtime.tilt import TiltGuard
 from trantac.runtime.types import Target, interpolate
@@ -48,6 +50,7 @@ class LoopStats:
     hold_ticks: int = 0  # all ticks spent holding position
     clamped_ticks: int = 0  # ticks where a workspace or speed limit changed the target
     tilt_guard_ticks: int = 0  # ticks where the tilt guard moved the target (runtime/tilt.py)
+    settle_ticks: int = 0  # ticks held still after the first touch (runtime/settle.py)
     max_tilt_rad: float = 0.0  # largest tilt of the held object the tips measured
     max_force_n: float = 0.0  # largest wrist force magnitude seen at any control tick
     inference_s: list[float] = field(default_factory=list)
@@ -61,6 +64,7 @@ class LoopStats:
             "stale_ticks": self.stale_ticks, "hold_ticks": self.hold_ticks,
             "clamped_ticks": self.clamped_ticks, "max_force_n": self.max_force_n,
             "tilt_guard_ticks": self.tilt_guard_ticks, "max_tilt_rad": self.max_tilt_rad,
+            "settle_ticks": self.settle_ticks,
             "inference_mean_s": float(inf.mean()), "inference_max_s": float(inf.max()),
             "stopped_by": self.stopped_by,
         }
@@ -85,6 +89,7 @@ class ControlLoop:
         self.admittance = AdmittanceController(self.cfg.admittance)
         self.safety = SafetyFilter(self.cfg.safety)
         self.tilt_guard = TiltGuard(self.cfg.tilt_guard)
+        self.settle = TouchSettle(self.cfg.settle)
         self.watchdog = Watchdog(self.cfg.safety.stale_after_s, robot.time)
         if self.cfg.inference == "sync":
             self.scheduler: SyncScheduler | ThreadScheduler = SyncScheduler(policy, self.cfg.latency)
@@ -118,7 +123,8 @@ class ControlLoop:
         cfg, robot = self.cfg, self.robot
         if not (duration_s > 0 and math.isfinite(duration_s)):
             raise ValueError("duration_s must be positive and finite")
-        for part in (self.policy, self.scheduler, self.ensembler, self.admittance, self.watchdog, self.tilt_guard):
+        for part in (self.policy, self.scheduler, self.ensembler, self.admittance, self.watchdog, self.tilt_guard,
+                     self.settle):
             part.reset()
         self.stats = stats = LoopStats()
         self.t0 = t0 = robot.time()
@@ -156,6 +162,7 @@ class ControlLoop:
         stats.clamped_ticks = self.safety.clamped_ticks
         stats.tilt_guard_ticks = self.tilt_guard.active_ticks
         stats.max_tilt_rad = self.tilt_guard.max_tilt
+        stats.settle_ticks = self.settle.ticks
         stats.duration_s = robot.time() - t0
         return stats
 
@@ -218,6 +225,9 @@ class ControlLoop:
         stats.max_force_n = max(stats.max_force_n, float(np.linalg.norm(self.last_force)))
         approach = approach_axis(safe.quat)  # gripper +z in the world
         guarded = self.tilt_guard.apply(safe.pos, safe.quat, cfg.control_dt)
+        if self.settle.cfg.enabled:
+            guarded = self.settle.apply(safe.pos, guarded, safe.quat, float(np.linalg.norm(self.last_force)),
+                                        self.robot.ee_pose()[0], cfg.control_dt)
         pos = self.admittance.update(guarded, self.last_force, cfg.control_dt, approach,
                                      press_scale=self.tilt_guard.press_scale)
         if self._last_sent is not None:  # the approach speed limit holds for the sum too

@@ -1,0 +1,92 @@
+"""The touch settle: hold the hand still sideways for a moment after it first lands.
+
+The learned policy decides which way to slide from the turn the touch gives the held
+object in the soft grasp. At rest that turn is clean on every object: an x touch turns it
+about gripper y only (the turn about x at most 0.17 mrad, docs/BENCHMARKS.md, "Ninth
+session"). But the policy acts on the first frame after the touch, when its touch head is
+right on only 20-32 % of the demonstrations' touches (two frames later on 88-98 %,
+docs/policy.md, "Fourth session"); when that first chunk leans the wrong way, the motion's
+own friction turns the object along the wrong axis and the policy reads its own move back
+as the touch. A person who feels the edge stops for a moment before sliding.
+
+So at the first contact (the wrist force above `contact_force_n`, once per episode) the
+settle holds the target's sideways position where the policy's target was at that tick
+for `hold_s`, while the admittance goes on pressing along the approach axis and the
+policy goes on observing and predicting; then it hands the held-back offset back to the
+policy at `release_speed_m_s`, as the tilt guard does. It moves the hand nowhere the policy
+did not ask for, and only ever less far. It needs only the wrist force, so it would act
+the same in the no-touch controls. Measured and left off by default (docs/BENCHMARKS.md,
+"Tenth session"): the x starts it was meant for gained on some policies and lost on
+others.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from trantac.runtime import rotations as rot
+
+
+@dataclass(frozen=True)
+class SettleConfig:
+    # Off by default: on seven trained policies it changed the unseen objects' average by
+    # -0.6 to +3.0 points (mean +1.1), inside the ~4 points that any runtime change
+    # reshuffles on one policy (docs/BENCHMARKS.md, "Tenth session").
+    enabled: bool = False
+    # 3 and 6 frames (0.125, 0.25 s) gave the same average on the demo's policy, 12 less.
+    hold_s: float = 0.125
+    contact_force_n: float = 1.0  # N of wrist force that counts as the first touch
+    release_speed_m_s: float = 3e-3  # the held-back offset returns to the policy this fast
+
+    def __post_init__(self) -> None:
+        if self.hold_s < 0 or self.contact_force_n <= 0 or self.release_speed_m_s <= 0:
+            raise ValueError("need hold_s >= 0, contact_force_n > 0 and release_speed_m_s > 0")
+
+
+class TouchSettle:
+    """`apply(policy_pos, target, quat, force_n, hand_pos, dt)` per control tick -> the
+    settled target."""
+
+    def __init__(self, cfg: SettleConfig | None = None) -> None:
+        self.cfg = cfg or SettleConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self._touch_pos: np.ndarray | None = None  # the policy's target at the first touch
+        self._left: int | None = None  # hold ticks left; None before the first touch
+        self.offset = np.zeros(2)  # m, in gripper (x, y)
+        self.ticks = 0  # control ticks spent holding
+
+    @property
+    def holding(self) -> bool:
+        return self._left is not None and self._left > 0
+
+    def apply(self, policy_pos: np.ndarray, target: np.ndarray, quat: np.ndarray,
+              force_n: float, hand_pos: np.ndarray, dt: float) -> np.ndarray:
+        """policy_pos: the policy-side target (after safety) whose sideways motion is held;
+        target: the position to send so far (after the tilt guard), which gets the offset;
+        hand_pos: where the hand is. The offset never takes the target sideways past the
+        hand, away from where the policy asks: a policy that stops asking to slide (its
+        object dropped into the opening) is not pulled back by what is left to hand back."""
+        cfg = self.cfg
+        target = np.asarray(target, dtype=np.float64)
+        if not cfg.enabled:
+            return target.copy()
+        policy_pos = np.asarray(policy_pos, dtype=np.float64)
+        if self._left is None and force_n > cfg.contact_force_n:
+            self._touch_pos, self._left = policy_pos.copy(), int(round(cfg.hold_s / dt))
+        r = rot.quat_to_matrix1(quat)  # columns: gripper x, y, z in the world
+        if self.holding:
+            self._left -= 1
+            self.ticks += 1
+            self.offset = -(r[:, :2].T @ (policy_pos - self._touch_pos))
+        else:
+            n = float(np.linalg.norm(self.offset))
+            if n > 0:
+                self.offset *= max(0.0, n - cfg.release_speed_m_s * dt) / n
+        if np.any(self.offset):
+            lead = r[:, :2].T @ (policy_pos - np.asarray(hand_pos, dtype=np.float64))
+            self.offset = np.clip(self.offset, np.minimum(0.0, -lead), np.maximum(0.0, -lead))
+        return target + r[:, 0] * self.offset[0] + r[:, 1] * self.offset[1]
