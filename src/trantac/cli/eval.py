@@ -43,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "to measure what it adds")
     e.add_argument("--tilt-dead-band", type=float, help="tilt guard dead band, rad (default 0.035)")
     e.add_argument("--settle-hold", type=float, help="hold the hand still sideways for this many s after "
-                   "the first touch (runtime/settle.py; default: off; 0.125 was measured)")
+                   "the first touch (runtime/settle.py; default: off; 0.125-1.0 were measured)")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
     e.set_defaults(func=run_exp2_cli)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])

@@ -15,9 +15,9 @@ for `hold_s`, while the admittance goes on pressing along the approach axis and 
 policy goes on observing and predicting; then it hands the held-back offset back to the
 policy at `release_speed_m_s`, as the tilt guard does. It moves the hand nowhere the policy
 did not ask for, and only ever less far. It needs only the wrist force, so it would act
-the same in the no-touch controls. Measured and left off by default (docs/BENCHMARKS.md,
-"Tenth session"): the x starts it was meant for gained on some policies and lost on
-others.
+the same in the no-touch controls. Measured and left off by default until more than
+three policies agree (docs/BENCHMARKS.md, "Tenth session"): the longer the hold, the more
+the x starts gained.
 """
 
 from __future__ import annotations
@@ -31,12 +31,11 @@ from trantac.runtime import rotations as rot
 
 @dataclass(frozen=True)
 class SettleConfig:
-    # Off by default: on seven trained policies it changed the unseen objects' average by
-    # -0.6 to +3.0 points (mean +1.1), inside the ~4 points that any runtime change
-    # reshuffles on one policy (docs/BENCHMARKS.md, "Tenth session").
+    # Off by default, pending more policies than three (docs/BENCHMARKS.md, "Tenth
+    # session"): held 0.5 s it raised the unseen objects' average on all three preset
+    # policies (+5.9, +0.6, +3.0 points), held 0.125 s by -0.6 to +3.0 on seven (mean +1.1).
     enabled: bool = False
-    # 3 and 6 frames (0.125, 0.25 s) gave the same average on the demo's policy, 12 less.
-    hold_s: float = 0.125
+    hold_s: float = 0.5  # 1.0 s gave more still on the demo's policy, measured on it alone
     contact_force_n: float = 1.0  # N of wrist force that counts as the first touch
     release_speed_m_s: float = 3e-3  # the held-back offset returns to the policy this fast
 
