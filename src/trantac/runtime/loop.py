@@ -222,12 +222,13 @@ class ControlLoop:
             stats.stale_ticks += int(stale)
         safe = self.safety.limit(desired, self.last_command, cfg.control_dt)
         self.last_force = self.robot.contact_force_world()
-        stats.max_force_n = max(stats.max_force_n, float(np.linalg.norm(self.last_force)))
+        force_n = float(np.linalg.norm(self.last_force))
+        stats.max_force_n = max(stats.max_force_n, force_n)
         approach = approach_axis(safe.quat)  # gripper +z in the world
         guarded = self.tilt_guard.apply(safe.pos, safe.quat, cfg.control_dt)
         if self.settle.cfg.enabled:
-            guarded = self.settle.apply(safe.pos, guarded, safe.quat, float(np.linalg.norm(self.last_force)),
-                                        self.robot.ee_pose()[0], cfg.control_dt)
+            guarded = self.settle.apply(safe.pos, guarded, safe.quat, force_n, self.robot.ee_pose()[0],
+                                        cfg.control_dt)
         pos = self.admittance.update(guarded, self.last_force, cfg.control_dt, approach,
                                      press_scale=self.tilt_guard.press_scale)
         if self._last_sent is not None:  # the approach speed limit holds for the sum too
