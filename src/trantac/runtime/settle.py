@@ -31,11 +31,12 @@ from trantac.runtime import rotations as rot
 
 @dataclass(frozen=True)
 class SettleConfig:
-    # Off by default, pending more policies than three (docs/BENCHMARKS.md, "Tenth
-    # session"): held 0.5 s it raised the unseen objects' average on all three preset
-    # policies (+5.9, +0.6, +3.0 points), held 0.125 s by -0.6 to +3.0 on seven (mean +1.1).
+    # Off by default, pending more policies than three and a demo re-run (docs/BENCHMARKS.md,
+    # "Tenth session"): on the three preset policies held 0.5 s it raised the unseen
+    # objects' average by +5.9, +0.6, +3.0 points, held 1.0 s by +7.7, +1.2, +3.6; held
+    # 0.125 s it moved seven policies by -0.6 to +3.0 (mean +1.1).
     enabled: bool = False
-    hold_s: float = 0.5  # 1.0 s gave more still on the demo's policy, measured on it alone
+    hold_s: float = 1.0  # the best of the holds measured (0.125-1.0 s) on each of the three
     contact_force_n: float = 1.0  # N of wrist force that counts as the first touch
     release_speed_m_s: float = 3e-3  # the held-back offset returns to the policy this fast
 
