@@ -140,9 +140,8 @@ def main() -> None:
     from trantac.runtime import LoopConfig
     from trantac.runtime.settle import SettleConfig
 
-    settle = SettleConfig() if args.settle_hold is None else SettleConfig(args.settle_hold > 0, args.settle_hold)
     cfg = Exp2Config(objects=tuple(args.objects.split(",")) if args.objects else OBJECTS,
-                     loop=LoopConfig(settle=settle))
+                     loop=LoopConfig(settle=SettleConfig.from_hold(args.settle_hold)))
     run = EvalRun("tactile", VariantFactory(args.policy, args.mirror, args.second), cfg)
     _, _, table = evaluate_run(run, args.out, workers=1, progress=True)
     print(table)

@@ -59,10 +59,8 @@ def build_config(args):
     ens = EnsembleConfig(enabled=not args.no_ensemble, **({} if args.ensemble_m is None else {"m": args.ensemble_m}))
     band = {} if args.tilt_dead_band is None else {"dead_band_rad": args.tilt_dead_band}
     guard = TiltGuardConfig(enabled=not args.no_tilt_guard, **band)
-    settle = SettleConfig() if args.settle_hold is None else SettleConfig(enabled=args.settle_hold > 0,
-                                                                          hold_s=args.settle_hold)  # 0: off
     loop = LoopConfig(latency=latency, ensemble=ens, interpolation=args.interpolation, tilt_guard=guard,
-                      settle=settle)
+                      settle=SettleConfig.from_hold(args.settle_hold))
     objects = tuple(args.objects.split(",")) if args.objects else OBJECTS
     deltas = tuple(float(d) for d in args.deltas.split(","))
     return Exp2Config(objects=objects, deltas_mm=deltas, rollouts_per_cell=args.rollouts_per_cell,

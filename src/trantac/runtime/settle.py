@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trantac.runtime import rotations as rot
+from trantac.runtime.types import shorten
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,12 @@ class SettleConfig:
     hold_s: float = 1.0  # the best of the holds measured (0.125-1.0 s) on each of the three
     contact_force_n: float = 1.0  # N of wrist force that counts as the first touch
     release_speed_m_s: float = 3e-3  # the held-back offset returns to the policy this fast
+
+    @classmethod
+    def from_hold(cls, hold_s: float | None) -> SettleConfig:
+        """The command lines' --settle-hold: None keeps the default (off), 0 is off, S > 0
+        holds S seconds."""
+        return cls() if hold_s is None else cls(enabled=hold_s > 0, hold_s=hold_s)
 
     def __post_init__(self) -> None:
         if self.hold_s < 0 or self.contact_force_n <= 0 or self.release_speed_m_s <= 0:
@@ -83,9 +90,7 @@ class TouchSettle:
             self.ticks += 1
             self.offset = -(r[:, :2].T @ (policy_pos - self._touch_pos))
         else:
-            n = float(np.linalg.norm(self.offset))
-            if n > 0:
-                self.offset *= max(0.0, n - cfg.release_speed_m_s * dt) / n
+            self.offset = shorten(self.offset, cfg.release_speed_m_s * dt)
         if np.any(self.offset):
             lead = r[:, :2].T @ (policy_pos - np.asarray(hand_pos, dtype=np.float64))
             self.offset = np.clip(self.offset, np.minimum(0.0, -lead), np.maximum(0.0, -lead))

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trantac.runtime import rotations as rot
+from trantac.runtime.types import shorten
 
 G = 9.80665
 
@@ -171,10 +172,7 @@ class TiltGuard:
             if ahead > 0:
                 self.lateral -= ahead * away
         elif not self.active:  # straight again: hand the target back to the policy
-            back = cfg.release_speed_m_s * dt
-            n = float(np.linalg.norm(self.lateral))
-            if n > 0:
-                self.lateral *= max(0.0, n - back) / n
+            self.lateral = shorten(self.lateral, cfg.release_speed_m_s * dt)
         n = float(np.linalg.norm(self.lateral))
         if n > cfg.max_lateral_m:
             self.lateral *= cfg.max_lateral_m / n

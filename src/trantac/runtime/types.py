@@ -36,6 +36,13 @@ class Target:
         return Target(np.asarray(pos, dtype=np.float64).copy(), self.quat, self.gripper)
 
 
+def shorten(v: np.ndarray, by: float) -> np.ndarray:
+    """`v` moved `by` towards zero along itself, stopping at zero (held-back offsets handed
+    back at a limited speed: the tilt guard's and the touch settle's)."""
+    n = float(np.linalg.norm(v))
+    return v * (max(0.0, n - by) / n) if n > 0 else v
+
+
 def interpolate(a: Target, b: Target, s: float) -> Target:
     """Target a fraction s in [0, 1] of the way from a to b: position and width linearly,
     orientation by slerp (interpolating 6D vectors or matrices entrywise leaves SO(3))."""
