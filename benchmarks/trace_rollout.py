@@ -90,6 +90,8 @@ def main() -> None:
     ap.add_argument("--delta", type=float, default=1.0)
     ap.add_argument("--direction", default="+x", choices=DIRECTIONS)
     ap.add_argument("--rep", type=int, default=0)
+    ap.add_argument("--settle-hold", type=float, help="the touch settle's hold, s (runtime/settle.py; "
+                    "default: the runtime's default)")
     ap.add_argument("--json")
     ap.add_argument("--png")
     args = ap.parse_args()
@@ -101,8 +103,11 @@ def main() -> None:
     from trantac.sim.config import WorldConfig
     from trantac.sim.world import SlotWorld
 
+    from trantac.runtime import LoopConfig
+    from trantac.runtime.settle import SettleConfig
+
     cfg = Exp2Config(objects=(args.object,), deltas_mm=(args.delta,), directions=(args.direction,),
-                     rollouts_per_cell=args.rep + 1)
+                     rollouts_per_cell=args.rep + 1, loop=LoopConfig(settle=SettleConfig.from_hold(args.settle_hold)))
     spec: RolloutSpec = cfg.specs()[args.rep]
     world = SlotWorld(WorldConfig(render=False))
     policy = TracedPolicy(PretrainedPolicy(args.policy)(), world)

@@ -25,6 +25,22 @@ def test_protocol_grid_and_seeds():
         Exp2Config(seed_base=5)
 
 
+
+def test_cli_seed_base_gives_a_held_out_set_of_rollouts():
+    import argparse
+
+    from trantac.cli.eval import build_config, register
+
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    protocol = build_config(parser.parse_args(["eval", "exp2", "--policy", "p"]))
+    held_out = build_config(parser.parse_args(["eval", "exp2", "--policy", "p", "--seed-base", "8000000"]))
+    assert protocol.seed_base == EVAL_SEED_BASE and held_out.seed_base == 8_000_000
+    assert not {s.seed for s in protocol.specs()} & {s.seed for s in held_out.specs()}
+    with pytest.raises(ValueError):
+        build_config(parser.parse_args(["eval", "exp2", "--policy", "p", "--seed-base", "12"]))
+
+
 SMALL = dict(objects=("prism40", "usb"), deltas_mm=(1.0, 3.0), rollouts_per_cell=1, max_duration_s=3.0)
 
 

@@ -26,6 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--objects", help="comma list (default all 8)")
     e.add_argument("--deltas", default="1,2,3", help="deltas in mm (default 1,2,3)")
     e.add_argument("--rollouts-per-cell", type=int, default=2, help="per delta and direction (default 2)")
+    e.add_argument("--seed-base", type=int, default=None, help="first rollout seed (default 7000000, the "
+                   "protocol's; another value, e.g. 8000000, gives a held-out set of rollouts for checking "
+                   "runtime settings chosen on the protocol's own; must be >= 1000000)")
     e.add_argument("--max-duration", type=float, default=8.0, help="s of simulated time per rollout (default 8)")
     e.add_argument("--zero-imu", action="store_true", help="only the IMU-zeroed control of --policy")
     e.add_argument("--controls", action="store_true", help="also run the IMU-zeroed control")
@@ -43,7 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "to measure what it adds")
     e.add_argument("--tilt-dead-band", type=float, help="tilt guard dead band, rad (default 0.035)")
     e.add_argument("--settle-hold", type=float, help="hold the hand still sideways for this many s after "
-                   "the first touch (runtime/settle.py; default: off; 0.125-1.0 were measured)")
+                   "the first touch (runtime/settle.py; default 1.0; 0 turns it off; 0.125-1.0 were measured)")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
     e.set_defaults(func=run_exp2_cli)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
@@ -63,8 +66,9 @@ def build_config(args):
                       settle=SettleConfig.from_hold(args.settle_hold))
     objects = tuple(args.objects.split(",")) if args.objects else OBJECTS
     deltas = tuple(float(d) for d in args.deltas.split(","))
+    seeds = {} if args.seed_base is None else {"seed_base": args.seed_base}
     return Exp2Config(objects=objects, deltas_mm=deltas, rollouts_per_cell=args.rollouts_per_cell,
-                      max_duration_s=args.max_duration, loop=loop)
+                      max_duration_s=args.max_duration, loop=loop, **seeds)
 
 
 def run_exp2_cli(args: argparse.Namespace) -> int:
