@@ -89,8 +89,10 @@ def test_acts_once_per_episode_and_reset_rearms():
     assert s.ticks == 5
 
 
-def test_off_by_default_and_then_passes_everything():
-    assert not SettleConfig().enabled and not LoopConfig().settle.enabled
+def test_on_by_default_and_off_passes_everything():
+    assert SettleConfig().enabled and LoopConfig().settle.enabled and LoopConfig().settle.hold_s == 1.0
+    assert SettleConfig.from_hold(None) == SettleConfig() and not SettleConfig.from_hold(0).enabled
+    assert SettleConfig.from_hold(0.5) == SettleConfig(hold_s=0.5)
     s = TouchSettle(SettleConfig(enabled=False))
     out = _run(s, DOWN, [3.0] * 30)
     free = START + np.arange(30)[:, None] * np.array([1e-5, -2e-5, -1e-5])

@@ -10,7 +10,7 @@ Per control tick (`control_hz`, 250 Hz) at t:
   desired = interpolation from the command at t_k to action_k, reached at t_{k+1};
   hold instead when the watchdog says stale or the last chunk was rejected;
   safety (workspace, speed) -> tilt guard (the held object's tilt, felt by the tips)
-  -> touch settle (a still moment after the first touch; off by default) -> admittance (force limit)
+  -> touch settle (a still moment after the first touch, 1.0 s by default) -> admittance (force limit)
   -> robot.set_ee_target.
 The robot's `wait_until` is the only thing that passes time: simulation steps the
 physics there, hardware sleeps.

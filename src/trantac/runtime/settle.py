@@ -15,9 +15,10 @@ for `hold_s`, while the admittance goes on pressing along the approach axis and 
 policy goes on observing and predicting; then it hands the held-back offset back to the
 policy at `release_speed_m_s`, as the tilt guard does. It moves the hand nowhere the policy
 did not ask for, and only ever less far. It needs only the wrist force, so it would act
-the same in the no-touch controls. Measured and left off by default until more than
-three policies agree (docs/BENCHMARKS.md, "Tenth session"): the longer the hold, the more
-the x starts gained.
+the same in the no-touch controls. On by default since the eleventh session: held 1.0 s
+it raised all three preset policies on the protocol's rollouts (+7.7, +1.2, +3.6 points on
+the unseen objects) and on a held-out set of rollouts no setting was chosen on (+10.7,
++8.3, +13.1; docs/BENCHMARKS.md, "Tenth session" and "Eleventh session").
 """
 
 from __future__ import annotations
@@ -32,19 +33,21 @@ from trantac.runtime.types import shorten
 
 @dataclass(frozen=True)
 class SettleConfig:
-    # Off by default, pending more policies than three and a demo re-run (docs/BENCHMARKS.md,
-    # "Tenth session"): on the three preset policies held 0.5 s it raised the unseen
-    # objects' average by +5.9, +0.6, +3.0 points, held 1.0 s by +7.7, +1.2, +3.6; held
-    # 0.125 s it moved seven policies by -0.6 to +3.0 (mean +1.1).
-    enabled: bool = False
+    # On by default (docs/BENCHMARKS.md, "Tenth session", "Eleventh session"): on the three
+    # preset policies held 1.0 s it raised the unseen objects' average by +7.7, +1.2, +3.6
+    # points on the protocol's rollouts and by +10.7, +8.3, +13.1 on held-out ones
+    # (`trantac eval exp2 --seed-base 8000000`); held 0.125 s it moved seven policies by
+    # -0.6 to +3.0 (mean +1.1). It needs a wrist force reading; `enabled=False` (or
+    # `--settle-hold 0`) runs without it.
+    enabled: bool = True
     hold_s: float = 1.0  # the best of the holds measured (0.125-1.0 s) on each of the three
     contact_force_n: float = 1.0  # N of wrist force that counts as the first touch
     release_speed_m_s: float = 3e-3  # the held-back offset returns to the policy this fast
 
     @classmethod
     def from_hold(cls, hold_s: float | None) -> SettleConfig:
-        """The command lines' --settle-hold: None keeps the default (off), 0 is off, S > 0
-        holds S seconds."""
+        """The command lines' --settle-hold: None keeps the default (on, 1.0 s), 0 is off,
+        S > 0 holds S seconds."""
         return cls() if hold_s is None else cls(enabled=hold_s > 0, hold_s=hold_s)
 
     def __post_init__(self) -> None:
