@@ -1,7 +1,7 @@
 """Trace one Experiment 2 rollout: what the policy felt, decided and did, tick by tick.
 
     .venv/bin/python benchmarks/trace_rollout.py --policy runs/demo/tactile \
-        --object cylinder40 --delta 1 --direction=-x [--rep 0] [--json trace.json] [--png trace.png]
+        --object cylinder40 --delta 1 --direction=-x [--rep 0] [--settle-hold S] [--json trace.json] [--png trace.png]
 
 The rollout is the protocol's own (same seed as in `trantac eval exp2`). Printed per
 policy call: the time, the object-board contact force, the object's bottom relative to
@@ -99,12 +99,11 @@ def main() -> None:
     from trantac.evaluation.exp2 import PretrainedPolicy
     from trantac.evaluation.rollout import run_rollout
     from trantac.policy.model import TOUCH_CLASSES
+    from trantac.runtime import LoopConfig
+    from trantac.runtime.settle import SettleConfig
     from trantac.runtime.tilt import tilt_from_imu
     from trantac.sim.config import WorldConfig
     from trantac.sim.world import SlotWorld
-
-    from trantac.runtime import LoopConfig
-    from trantac.runtime.settle import SettleConfig
 
     cfg = Exp2Config(objects=(args.object,), deltas_mm=(args.delta,), directions=(args.direction,),
                      rollouts_per_cell=args.rep + 1, loop=LoopConfig(settle=SettleConfig.from_hold(args.settle_hold)))

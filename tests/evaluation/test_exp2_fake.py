@@ -25,7 +25,6 @@ def test_protocol_grid_and_seeds():
         Exp2Config(seed_base=5)
 
 
-
 def test_cli_seed_base_gives_a_held_out_set_of_rollouts():
     import argparse
 
