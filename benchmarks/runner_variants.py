@@ -128,7 +128,7 @@ def main() -> None:
     ap.add_argument("--mirror", help="mirror elements to average, e.g. 0123 or 02")
     ap.add_argument("--with", dest="second", help="a second policy whose chunks are averaged in")
     ap.add_argument("--objects", help="comma list (default all 8)")
-    ap.add_argument("--settle-hold", type=float, help="the touch settle's hold, s (default: the runtime's, off)")
+    ap.add_argument("--settle-hold", type=float, help="the touch settle's hold, s (default: the runtime's, 1.0; 0 is off)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     if bool(args.mirror) == bool(args.second):

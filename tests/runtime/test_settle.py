@@ -14,8 +14,6 @@ from .fakes import DOWN, ConstantPolicy, FakeWorld
 
 YAWED = np.array([0.0, np.cos(0.3), np.sin(0.3), 0.0])  # pointing down, turned about world z
 DT = 0.004
-
-
 START = np.array([0.1, 0.2, 0.3])
 
 
