@@ -160,3 +160,71 @@ def test_peck_points_cover_the_disc_within_half_a_pitch_nearest_first():
     grid = grid[np.linalg.norm(grid, axis=1) <= radius]
     nearest = np.min(np.max(np.abs(grid[:, None] - pts[None]), axis=-1), axis=1)  # per axis, as the capture
     assert nearest.max() <= pitch / 2 + 1e-9
+
+
+def test_the_staggered_pass_touches_the_centres_of_the_first_grid_cells():
+    pitch, radius = 0.6e-3, 2.6e-3
+    first, second = peck_points(pitch, radius, 1.0), peck_points(pitch, radius, -1.0, stagger=True)
+    # every staggered point is half a pitch off the first grid on both axes
+    frac = np.mod(second / pitch, 1.0)
+    np.testing.assert_allclose(frac, 0.5, atol=1e-9)
+    # and together they leave no spot of the disc more than a quarter pitch off a touch, per
+    # axis along a diagonal: the second pass fills the first one's gaps
+    both = np.vstack([first, second])
+    grid = np.stack(np.meshgrid(*[np.linspace(-radius, radius, 53)] * 2), -1).reshape(-1, 2)
+    grid = grid[np.linalg.norm(grid, axis=1) <= radius]
+    l1 = np.min(np.sum(np.abs(grid[:, None] - both[None]), axis=-1), axis=1)
+    assert l1.max() <= pitch / 2 + 1e-9
+
+
+def _searching_agent(points):
+    from types import SimpleNamespace
+
+    agent = InsertionDemonstrator()
+    agent.scene = SimpleNamespace(hole_R=np.eye(3))
+    agent._points, agent._wp, agent._refined = np.asarray(points, float), 1, 0
+    agent.events, agent.t, agent.stage = [], 0.0, "search"
+    return agent
+
+
+def test_a_dip_queues_the_turned_point_then_the_half_pitch_ring_around_it():
+    p, h, w = InsertionDemoConfig().search_pitch, InsertionDemoConfig().search_pitch / 2, InsertionDemoConfig().yaw_wiggle
+    later = [3 * p, 0.0, 0.0]
+    agent = _searching_agent([[0.0, 0.0, 0.0], [p, 0.0, 0.0], later])  # touched the origin, now at (p, 0)
+    agent._refine_around(agent._points[1])
+    pts = agent._points
+    np.testing.assert_allclose(pts[2], [p, 0.0, w])
+    np.testing.assert_allclose(pts[3], [p, 0.0, -w])
+    ring = pts[4:-1]
+    assert len(ring) == 8  # none of the ring is near the origin, touched before
+    np.testing.assert_allclose(np.max(np.abs(ring[:, :2] - [p, 0.0]), axis=1), h)
+    np.testing.assert_allclose(pts[-1], later)  # the rest of the search follows
+    assert agent.events[-1]["name"] == "dip" and agent._refined == 1
+
+
+def test_a_dip_at_a_turned_point_does_not_turn_again():
+    w = InsertionDemoConfig().yaw_wiggle
+    agent = _searching_agent([[0.0, 0.0, 0.0], [0.0, 0.0, w]])
+    agent._refine_around(agent._points[1])
+    assert np.all(agent._points[2:, 2] == 0.0)  # only the ring, at the carry heading
+
+
+class SpikyStandInWorld(StandInWorld):
+    """The F/T sensor reads one 2 N spike while the peg is still 3 mm over the board."""
+
+    def _obs(self):
+        obs = super()._obs()
+        if self.attached and 2.5e-3 < self.bottom[2] < 3.5e-3 and not getattr(self, "spiked", False):
+            self.spiked = True
+            obs["observation.state.wrench"][2] -= 2.0
+        return obs
+
+
+def test_a_touch_felt_high_over_the_board_is_no_touch():
+    env, agent = SpikyStandInWorld(), InsertionDemonstrator()
+    out = run_with_options(env, agent, 0, None)
+    names = [e["name"] for e in agent.events]
+    assert env.spiked and "false_touch" in names, names
+    false = next(e for e in agent.events if e["name"] == "false_touch")
+    assert false["height_m"] > InsertionDemoConfig().touch_window
+    assert out.success and names.index("false_touch") < names.index("touch"), names

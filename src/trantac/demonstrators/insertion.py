@@ -7,14 +7,18 @@ pads meet the object, the squeeze settles) -> lift -> carry (over the estimated 
 object turned to the hole's heading) -> descend (until the touch on the board is felt)
 -> search (feel the edge, then step along it: lift off, move by less than the clearance,
 touch down again, point by point outwards from the first touch, until at one point the
-board is not felt and the object sinks into the opening) -> insert (down to the task's depth,
-yielding to inner walls, backing off jams) -> hold -> done.
+board is not felt and the object sinks into the opening; where the board gives a little, a
+corner over the opening, press harder, then try that point turned by a fraction of a degree
+and the points half a step around it; after the whole disc, once more on the grid shifted by
+half a step) -> insert (down to the task's depth, yielding to inner walls, backing off
+jams) -> hold -> done.
 
 It sees the scene only at reset, to vision-level accuracy (scene.py: the hole 1-2 mm
 off). Every later decision comes from the observation: the tips' IMU windows and the
 wrist wrench (detect.py), and the measured TCP pose (how far the hand has gone down
 since the touch). The touch, the drop and the jams are felt; the simulator's contact
-flags and depth are never read.
+flags and depth are never read. Vision also tells roughly how high the board is: a touch
+felt while the object is still well above it is taken for the sensor's noise.
 
 `contact_strategy=False` is the same demonstrator without its touch: it goes straight
 down at its estimate and pushes (force-bounded) until it is in, or gives up after
@@ -45,6 +49,7 @@ TURN_SPEED = 0.5  # rad/s: how fast the hand turns about the vertical
 PRESS_GAIN = 1.2e-4  # m per N per frame: the z correction of a light press
 PRESS_STEP = 1.5e-4  # m per frame: the press correction's limit
 SETTLED_M = 0.15e-3  # m: the hand is over the next touch point (laterally) within this
+MAX_REFINES = 4  # dips felt around per search
 UNLOADED = 0.4  # the press has fallen below this fraction of its set point: the support gives
 
 
@@ -84,6 +89,15 @@ class InsertionDemoConfig:
     # opening while the other side still rests on the rim sinks the hand ~0.8 mm (the rim's
     # rounding and the object tilting in the soft grasp), a true entry falls freely
     drop_depth: float = 1.5e-3
+    # m below the touch height at the felt board that says "partly over the opening": a
+    # corner that dips this far (the flat board gives under ~0.2 mm) gets the points half a
+    # pitch around it tried next, as a hand that feels the edge give feels around it
+    dip_depth: float = 0.2e-3
+    dip_press: float = 2.5  # N: where it dips, the hand presses up to this before moving on
+    yaw_wiggle: float = 0.005  # rad (0.3 degrees): the turns tried at a dip (about 1.5x the heading's error by sight)
+    # a touch felt while the object is still this far above the board as seen is no touch
+    # (the F/T sensor's noise can cross the threshold in free air): the descent goes on
+    touch_window: float = 2.0e-3
     push_patience: float = 3.0  # s without depth progress before a push without feel gives up
     hover_height: float = 4e-3  # m: object bottom above the entrance where the descent starts
     carry_height: float = 12e-3  # m: object bottom above the entrance while carrying
@@ -98,7 +112,7 @@ class InsertionDemoConfig:
     max_jams: int = 4
     tremor_amp: tuple[float, float] = (2e-6, 5e-6)  # m per axis
     tremor_hz: tuple[float, float] = (6.0, 10.0)
-    max_time: float = 25.0  # s: give up
+    max_time: float = 40.0  # s: give up (the env's time limit)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
 
     def __post_init__(self) -> None:
@@ -114,20 +128,25 @@ class InsertionDemoConfig:
             raise ValueError("search_pitch and peck_speed must be positive, search_radius >= pitch")
         if self.drop_depth <= 0 or self.search_lift <= 0 or self.transfer_speed <= 0:
             raise ValueError("drop_depth, search_lift and transfer_speed must be positive")
+        if not 0 < self.dip_depth < self.drop_depth or self.touch_window <= 0:
+            raise ValueError("need 0 < dip_depth < drop_depth and touch_window > 0")
+        if not self.felt_board <= self.dip_press < self.max_force:
+            raise ValueError("need felt_board <= dip_press < max_force")
         if self.hover_height <= 0 or self.carry_height < self.hover_height or self.accel <= 0:
             raise ValueError("need 0 < hover_height <= carry_height and accel > 0")
         if self.max_time <= 0 or self.yaw_error_std < 0:
             raise ValueError("max_time must be positive and yaw_error_std >= 0")
 
 
-def peck_points(pitch: float, radius: float, first_sign: float) -> np.ndarray:
+def peck_points(pitch: float, radius: float, first_sign: float, stagger: bool = False) -> np.ndarray:
     """(N, 2) touch points of a square grid of `pitch` within `radius` of the origin,
     nearest first: ring by ring of distance (the estimate's error has no preferred
     direction), each ring walked round from the side `first_sign`. Every point of the
-    disc is within pitch/2 of one, per axis."""
+    disc is within pitch/2 of one, per axis. `stagger` shifts the grid by half a pitch on
+    both axes: its points are the centres of the first grid's cells."""
     k = int(np.ceil(radius / pitch))
-    ij = np.array([(i, j) for i in range(-k, k + 1) for j in range(-k, k + 1)], dtype=float)
-    xy = ij * pitch
+    ij = np.array([(i, j) for i in range(-k - 1, k + 2) for j in range(-k - 1, k + 2)], dtype=float)
+    xy = (ij + (0.5 if stagger else 0.0)) * pitch
     r = np.linalg.norm(xy, axis=1)
     keep = r <= radius + pitch / 2
     xy, r = xy[keep], r[keep]
@@ -164,7 +183,7 @@ class InsertionDemonstrator:
         self._w0 = np.zeros(6)  # the wrench carried in free air (held object's weight)
         self._prev_imu = None
         self._best_drop, self._stall, self._jams = -np.inf, 0, 0
-        self._points, self._wp, self._phase = np.zeros((0, 2)), 0, "move"
+        self._points, self._wp, self._phase = np.zeros((0, 3)), 0, "move"
         self._pushed = 0
         self._to("reach")
         self._goal = self._reach_goal(above=True)
@@ -353,6 +372,10 @@ class InsertionDemonstrator:
             self.counter -= 1
             self.detector.reset()
             return
+        if touched and self._height_over_board(pos) > self.cfg.touch_window:
+            self._event("false_touch", height_m=self._height_over_board(pos), force=self.detector.force)
+            self.detector.reset()
+            touched = False
         if touched:
             sig = contact_signature(left, right, *(self._prev_imu or (left, right)))
             self._event("touch", imu_score=self.detector.score, imu_peak_sigma=self.detector.peak,
@@ -371,11 +394,21 @@ class InsertionDemonstrator:
         if not self.cfg.contact_strategy:
             self._to("push")
             return
-        axes = self.scene.hole_R[:2, :2]  # the hole's x, y in the world's horizontal plane
-        pts = peck_points(self.cfg.search_pitch, self.cfg.search_radius, self.search_sign)
-        self._points = self.contact_pos[:2] + pts[1:] @ axes.T  # the first point is the touch itself
-        self._wp, self._phase = 0, "move"
+        c = self.cfg
+        pts = peck_points(c.search_pitch, c.search_radius, self.search_sign)
+        self._points = self._on_board(pts[np.any(pts != 0, axis=1)])  # not the touch itself
+        self._wp, self._phase, self._pass, self._refined = 0, "move", 0, 0
         self._to("search", -self.pauses[1])
+
+    def _on_board(self, pts: np.ndarray, dyaw: float = 0.0) -> np.ndarray:
+        """(N, 3) search points: world xy of offsets given in the hole's axes around the
+        first touch, and the turn (rad) off the carry heading to touch them with."""
+        axes = self.scene.hole_R[:2, :2]  # the hole's x, y in the world's horizontal plane
+        return np.column_stack([self.contact_pos[:2] + pts @ axes.T, np.full(len(pts), dyaw)])
+
+    def _height_over_board(self, pos: np.ndarray) -> float:
+        """m of the object's bottom above the board's top face as seen (vision's estimate)."""
+        return float(pos[2] + (self.R @ self.scene.object_in_grasp)[2] - self.scene.hole_pos[2])
 
     def _stage_search(self, pos, R_meas, wrench, touched, left, right) -> None:
         if self.counter < 0:  # pressing on the edge, feeling it, before moving on
@@ -388,9 +421,15 @@ class InsertionDemonstrator:
             self._to("insert")
             return
         if self._wp >= len(self._points):
-            self._event("opening_not_found")
-            self._to("failed")
-            return
+            if self._pass == 0:  # the whole disc felt flat: again, half a pitch over
+                self._event("search_staggered", points=len(self._points))
+                pts = peck_points(self.cfg.search_pitch, self.cfg.search_radius, -self.search_sign, stagger=True)
+                self._points = np.vstack([self._points, self._on_board(pts)])
+                self._pass = 1
+            else:
+                self._event("opening_not_found")
+                self._to("failed")
+                return
         getattr(self, f"_search_{self._phase}")(pos, wrench)
         self._limit_lead(pos)
 
@@ -400,7 +439,9 @@ class InsertionDemonstrator:
 
     def _search_move(self, pos, wrench) -> None:
         """Off the board and over to the next point."""
-        goal = np.array([*self._points[self._wp], self._height(self.cfg.search_lift)])
+        x, y, dyaw = self._points[self._wp]
+        goal = np.array([x, y, self._height(self.cfg.search_lift)])
+        self.R = rot_z(dyaw) @ self._R_carry  # a turn of a fraction of a degree: one frame
         self.speed = self.cfg.transfer_speed  # short hops: no ramp
         left = self._move_to(goal, self.cfg.transfer_speed)
         settled = np.linalg.norm((pos - self.target)[:2]) < SETTLED_M and pos[2] > self._height(0.0)
@@ -409,11 +450,33 @@ class InsertionDemonstrator:
 
     def _search_down(self, pos, wrench) -> None:
         """Down onto the point until the board is felt (next point) or it gives (the opening)."""
-        if self._press_force(wrench) > self.cfg.felt_board:
+        c = self.cfg
+        press = self._press_force(wrench)
+        dipped = self._dropped(pos) > c.dip_depth
+        if press > c.felt_board and not (dipped and press < c.dip_press):
+            if dipped and self._refined < MAX_REFINES:
+                self._refine_around(self._points[self._wp])
             self._wp += 1
             self._phase = "move"
             return
         self.target = self.target + self.cfg.peck_speed * self.dt * self._down
+
+    def _refine_around(self, point: np.ndarray) -> None:
+        """A dip: the object is partly over the opening. Try this point turned by
+        +-yaw_wiggle (the heading by sight is off by a few tenths of a degree, which a
+        two-prong peg or a long one cannot take), then the eight points half a pitch around
+        it (axes first), skipping any near a point already touched."""
+        h, w = 0.5 * self.cfg.search_pitch, self.cfg.yaw_wiggle
+        touched = self._points[: self._wp + 1]
+        ring = np.array([(h, 0), (-h, 0), (0, h), (0, -h), (h, h), (-h, h), (h, -h), (-h, -h)])
+        near = [np.array([*xy, 0.0]) for xy in point[:2] + ring @ self.scene.hole_R[:2, :2].T
+                if np.min(np.linalg.norm(touched[:, :2] - xy, axis=1)) > 0.5 * h]
+        turned = [np.array([point[0], point[1], point[2] + d]) for d in (w, -w)] if point[2] == 0 and w > 0 else []
+        new = turned + near
+        if new:
+            self._refined += 1
+            self._event("dip", point=self._wp, added=len(new))
+            self._points = np.vstack([touched, new, self._points[self._wp + 1:]])
 
     def _stage_insert(self, pos, R_meas, wrench, touched, left, right) -> None:
         c = self.cfg

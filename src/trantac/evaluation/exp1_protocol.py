@@ -61,8 +61,8 @@ class Exp1Config:
     task: str = "fmb_rect"
     rollouts: int = ROLLOUTS
     seed_base: int = EXP1_SEED_BASE
-    # The env's time limit (600 frames): grasp, lift, carry and a contact search.
-    max_duration_s: float = 25.0
+    # The env's time limit (960 frames): grasp, lift, carry and a contact search.
+    max_duration_s: float = 40.0
     loop: LoopConfig = field(default_factory=exp1_loop)
     aids: bool = True  # each row's runtime aids, as far as its senses allow (module doc)
     imu_zeroed: bool = False  # the no-touch control: both tips' IMU readings zeroed

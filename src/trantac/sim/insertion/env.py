@@ -25,7 +25,9 @@ GENERIC_ENV_ID = "trantac/Insertion-v0"
 @dataclass(frozen=True)
 class InsertionEnvConfig:
     world: InsertionWorldConfig = field(default_factory=InsertionWorldConfig)
-    max_steps: int = 600  # 25 s at 24 Hz: grasp, lift, carry and a contact search
+    # 40 s at 24 Hz: grasp, lift and carry take ~10 s; a contact search that touches its
+    # whole 2.6 mm disc (~70 points at ~0.35 s each) takes ~25 s more
+    max_steps: int = 960
     max_speed: float = 0.1  # m/s, target speed limit of the arm (per-step clip)
     max_ang_speed: float = 1.0  # rad/s
 
