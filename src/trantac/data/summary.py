@@ -40,7 +40,7 @@ def summarise(path: str | os.PathLike) -> dict:
         for tip in L.TIPS:
             imu_samples[tip] += lengths.get(f"imu/{tip}/t_ns", 0)
         images += int(L.IMAGE_KEY in lengths)
-        by_key[(m.get("object"), m.get("direction"), m.get("delta_mm"))].append(bool(m.get("success")))
+        by_key[(m.get("object"), m.get("direction"), _delta_key(m))].append(bool(m.get("success")))
         d = ep_root / L.episode_name(i)
         for tip in L.TIPS:
             bytes_by[f"imu/{tip}/counts"] += dir_bytes(d / "imu" / tip / "counts")
@@ -63,6 +63,17 @@ def summarise(path: str | os.PathLike) -> dict:
     }
 
 
+def _delta_key(meta: dict):
+    """The slot world's deltas are a few set values; an Experiment 1 episode's (its
+    demonstrator's hole-estimate error, direction "none") is drawn per episode, so those
+    are grouped in 0.5 mm bins."""
+    delta = meta.get("delta_mm")
+    if meta.get("direction") != "none" or delta is None:
+        return delta
+    lo = 0.5 * int(float(delta) // 0.5)
+    return f"{lo:.1f}-{lo + 0.5:.1f}"
+
+
 def format_summary(s: dict) -> str:
     lines = [
         f"store        {s['path']}",
@@ -77,5 +88,5 @@ def format_summary(s: dict) -> str:
                  + ", ".join(f"{t} {r:.2f}x" for t, r in s["imu_counts_compression"].items()))
     lines.append("success by (object, direction, delta_mm):")
     for (obj, d, delta), (ok, n) in s["success"].items():
-        lines.append(f"  {obj!s:12s} {d!s:3s} {delta!s:>4s} mm  {ok}/{n}")
+        lines.append(f"  {obj!s:12s} {d!s:4s} {delta!s:>7s} mm  {ok}/{n}")
     return "\n".join(lines)
