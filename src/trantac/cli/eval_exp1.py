@@ -34,7 +34,8 @@ def register_exp1(esub: argparse._SubParsersAction) -> None:
                    "(default 1; 0 ideal, 2 twice)")
     e.add_argument("--latency", default="measured", help="inference latency charged to the simulated clock: "
                    "'measured' (default: each call's wall time) or seconds")
-    e.add_argument("--max-duration", type=float, default=25.0, help="s of simulated time per rollout (default 25)")
+    e.add_argument("--max-duration", type=float, default=None, help="s of simulated time per rollout "
+                   "(default: the env's limit, 40)")
     e.add_argument("--clearance", type=float, default=0.25, help="hole clearance per side, mm (default 0.25)")
     e.add_argument("--inference-steps", type=int, help="diffusion sampler steps (default: the policy's)")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -48,10 +49,11 @@ def build_exp1_config(args):
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
     loop = dataclasses.replace(exp1_loop(), latency=latency)
+    duration = {} if args.max_duration is None else {"max_duration_s": args.max_duration}
     cfg = Exp1Config(task=args.task, rollouts=args.rollouts,
                      seed_base=EXP1_SEED_BASE if args.seed_base is None else args.seed_base,
-                     max_duration_s=args.max_duration, loop=loop, aids=not args.no_aids,
-                     ft_noise_scale=args.ft_noise_scale, clearance=args.clearance * 1e-3)
+                     loop=loop, aids=not args.no_aids, ft_noise_scale=args.ft_noise_scale,
+                     clearance=args.clearance * 1e-3, **duration)
     return cfg.with_imu_zeroed() if args.imu_zeroed else cfg
 
 
