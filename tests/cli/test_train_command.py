@@ -1,5 +1,7 @@
 """`trantac train` on a real (synthetic-content) zarr store through trantac.data."""
 
+import json
+
 import pytest
 
 from trantac.cli.main import main
@@ -29,6 +31,8 @@ def test_train_tactile_writes_a_loadable_policy(store, tmp_path, capsys):
         assert (out / name).is_file(), name
     runner = PolicyRunner.from_pretrained(out)
     assert runner.config.variant == "tactile" and runner.config.preset == "cpu"
+    log = json.loads((out / "train_log.json").read_text())  # what produced it, for a later reader
+    assert log["packages"]["torch"] and log["machine"]["cpu_count"] and log["date_utc"]
     # the same command again resumes (nothing left to do) instead of starting over
     assert _train(store, out, "--policy", "tactile") == 0
     assert "resuming from" in capsys.readouterr().out

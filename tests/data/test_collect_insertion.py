@@ -26,7 +26,9 @@ def test_evaluate_demonstrator_writes_its_figures(tmp_path):
     js = tmp_path / "eval.json"
     rc = main(["collect", "--task", "usb", "--evaluate-demonstrator", "--episodes", "1", "--seed", "3",
                "--both-strategies", "--quiet", "--json", str(js)])
-    rows = json.loads(js.read_text())
+    data = json.loads(js.read_text())
+    rows = data["results"]
+    assert data["packages"]["mujoco"] and data["machine"]["cpu_count"]
     assert rc == 0  # the row with the contact strategy succeeded
     assert [(r["contact_strategy"], r["successes"]) for r in rows] == [(True, 1), (False, 0)]
     assert rows[1]["failures"] and all(r["max_contact_force_n"] <= 5.0 for r in rows)

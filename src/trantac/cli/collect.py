@@ -10,6 +10,7 @@ from trantac.cli.collect_insertion import INSERTION_TASKS, run_insertion
 from trantac.cli.collect_insertion import add_arguments as add_insertion_arguments
 from trantac.cli.inputs import check_names, object_names
 from trantac.errors import UserError
+from trantac.provenance import provenance
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -75,6 +76,6 @@ def _evaluate(args) -> int:
         rows = [{"object": o, "delta_mm": d, "direction": r, "successes": c.successes, "trials": c.trials,
                  "max_contact_force_n": max(c.max_force)} for (o, d, r), c in res["cells"].items()]
         with open(args.json, "w") as f:
-            json.dump({"seconds": res["seconds"], "cells": rows}, f, indent=1)
+            json.dump({"seconds": res["seconds"], "cells": rows, **provenance()}, f, indent=1)
     worst = min(c.rate for c in res["cells"].values())
     return 0 if worst >= 0.95 else 1

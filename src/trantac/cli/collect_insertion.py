@@ -7,6 +7,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from trantac.provenance import provenance
+
 INSERTION_TASKS = ("fmb_rect", "fmb_circle_square", "usb", "key")
 HELD_OUT_SEED = 9_000_000  # evaluation seeds start here, far from the collections' and tuning's
 
@@ -57,6 +59,6 @@ def _evaluate(args) -> int:
     print(format_results(results))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump([r.as_dict() for r in results], f, indent=1)
+            json.dump({"results": [r.as_dict() for r in results], **provenance()}, f, indent=1)
     with_touch = [r for r in results if r.contact_strategy]
     return 0 if all(r.rate >= 0.95 for r in with_touch) else 1

@@ -12,7 +12,7 @@ from trantac.evaluation.exp1_protocol import Exp1Config
 from trantac.evaluation.exp1_report import format_run, format_table_ii, plot_exp1, save_exp1_run
 from trantac.evaluation.exp1_rollout import run_exp1_rollout
 from trantac.evaluation.exp2 import PretrainedPolicy, run_pool
-from trantac.evaluation.provenance import provenance
+from trantac.provenance import provenance
 from trantac.evaluation.report import write_json
 
 

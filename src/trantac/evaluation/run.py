@@ -8,13 +8,13 @@ Each run writes <name>.csv/.json; the combined table, JSON and plot go beside th
 from __future__ import annotations
 
 import dataclasses
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from trantac.evaluation.exp2 import PretrainedPolicy, SimWorldFactory, run_exp2
 from trantac.evaluation.protocol import Exp2Config
 from trantac.evaluation.report import format_table, plot, save_run, write_json
+from trantac.provenance import provenance
 
 
 @dataclass(frozen=True)
@@ -35,8 +35,7 @@ def evaluate_run(run: EvalRun, out_dir: str | Path, workers: int = 1, progress: 
     need_render = desc["variant"] in ("trantac", "vision", "vision_force") if render is None else render
     res, wall = run_exp2(run.cfg, run.policy, SimWorldFactory(render=need_render), workers=workers,
                          progress=progress, desc=run.name)
-    meta = {"policy": desc, "wall_s": wall, "workers": workers, "config": _cfg_dict(run.cfg),
-            "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    meta = {"policy": desc, "wall_s": wall, "workers": workers, "config": _cfg_dict(run.cfg), **provenance()}
     summary = save_run(res, out, run.name, meta)
     zeroed = ", IMU zeroed" if run.cfg.loop.zero_imu_readings else ""
     table = format_table(summary, title=f"Experiment 2: {run.name} ({desc['variant']}{zeroed}), "

@@ -22,6 +22,7 @@ from tqdm import tqdm
 from trantac.policy.config import ACTION_KEY, IMU_KEYS, POSE_KEY, PolicyConfig
 from trantac.policy.model import DiffusionPolicy, count_parameters
 from trantac.policy.policy_dir import save_pretrained
+from trantac.provenance import provenance
 from trantac.training import distributed as dist_util
 from trantac.training.resume_state import latest_checkpoint, load_checkpoint, optimizer_from_files, save_checkpoint
 from trantac.training.config import SYMMETRIES, TrainConfig
@@ -283,5 +284,5 @@ class Trainer:
                "train_seconds": round(self.train_seconds, 2),
                "samples_per_second": round(done * self.tcfg.batch_size / max(self.train_seconds, 1e-9), 1),
                "parameters": count_parameters(self.policy), "world_size": self.world,
-               "losses": self.losses}
+               "losses": self.losses, **provenance()}
         (self.out / "train_log.json").write_text(json.dumps(log) + "\n")

@@ -1,4 +1,5 @@
-"""What produced a result: package versions and the machine, for a results file."""
+"""What produced a result: package versions and the machine, written into every results
+file (evaluations, the demonstrator's figures, training logs)."""
 
 from __future__ import annotations
 
