@@ -177,36 +177,46 @@ def test_the_staggered_pass_touches_the_centres_of_the_first_grid_cells():
     assert l1.max() <= pitch / 2 + 1e-9
 
 
-def _searching_agent(points):
-    from types import SimpleNamespace
+def _search_at(points, index=1):
+    from trantac.demonstrators.touch_search import TouchSearch
 
-    agent = InsertionDemonstrator()
-    agent.scene = SimpleNamespace(hole_R=np.eye(3))
-    agent._points, agent._wp, agent._refined = np.asarray(points, float), 1, 0
-    agent.events, agent.t, agent.stage = [], 0.0, "search"
-    return agent
+    c = InsertionDemoConfig()
+    search = TouchSearch(np.zeros(2), np.eye(2), c.search_pitch, c.search_radius, 1.0, c.yaw_wiggle)
+    search.points, search.index = np.asarray(points, float), index
+    return search
 
 
 def test_a_dip_queues_the_turned_point_then_the_half_pitch_ring_around_it():
-    p, h, w = InsertionDemoConfig().search_pitch, InsertionDemoConfig().search_pitch / 2, InsertionDemoConfig().yaw_wiggle
+    c = InsertionDemoConfig()
+    p, h, w = c.search_pitch, c.search_pitch / 2, c.yaw_wiggle
     later = [3 * p, 0.0, 0.0]
-    agent = _searching_agent([[0.0, 0.0, 0.0], [p, 0.0, 0.0], later])  # touched the origin, now at (p, 0)
-    agent._refine_around(agent._points[1])
-    pts = agent._points
+    search = _search_at([[0.0, 0.0, 0.0], [p, 0.0, 0.0], later])  # touched the origin, now at (p, 0)
+    assert search.refine_around_current() == 10
+    pts = search.points
     np.testing.assert_allclose(pts[2], [p, 0.0, w])
     np.testing.assert_allclose(pts[3], [p, 0.0, -w])
     ring = pts[4:-1]
     assert len(ring) == 8  # none of the ring is near the origin, touched before
     np.testing.assert_allclose(np.max(np.abs(ring[:, :2] - [p, 0.0]), axis=1), h)
     np.testing.assert_allclose(pts[-1], later)  # the rest of the search follows
-    assert agent.events[-1]["name"] == "dip" and agent._refined == 1
 
 
-def test_a_dip_at_a_turned_point_does_not_turn_again():
+def test_a_dip_at_a_turned_point_does_not_turn_again_and_refines_are_bounded():
+    from trantac.demonstrators.touch_search import MAX_REFINES
+
     w = InsertionDemoConfig().yaw_wiggle
-    agent = _searching_agent([[0.0, 0.0, 0.0], [0.0, 0.0, w]])
-    agent._refine_around(agent._points[1])
-    assert np.all(agent._points[2:, 2] == 0.0)  # only the ring, at the carry heading
+    search = _search_at([[0.0, 0.0, 0.0], [0.0, 0.0, w]])
+    search.refine_around_current()
+    assert np.all(search.points[2:, 2] == 0.0)  # only the ring, at the carry heading
+    search.refines = MAX_REFINES
+    assert search.refine_around_current() == 0
+
+
+def test_the_search_goes_over_the_staggered_grid_once_then_ends():
+    search = _search_at([[0.0, 0.0, 0.0]], index=1)
+    assert not search.exhausted() and search.staggered  # the second grid is queued
+    search.index = len(search.points)
+    assert search.exhausted()
 
 
 class SpikyStandInWorld(StandInWorld):

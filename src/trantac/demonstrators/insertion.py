@@ -38,6 +38,7 @@ import numpy as np
 
 from trantac.demonstrators.detect import ContactDetector, DetectorConfig, contact_signature
 from trantac.demonstrators.scene import SceneEstimate, rot_z, wrap, yaw_of
+from trantac.demonstrators.touch_search import TouchSearch, peck_points
 from trantac import geometry as geo
 
 STAGES = ("reach", "close", "lift", "carry", "descend", "react", "search", "insert", "push", "unjam",
@@ -49,7 +50,6 @@ TURN_SPEED = 0.5  # rad/s: how fast the hand turns about the vertical
 PRESS_GAIN = 1.2e-4  # m per N per frame: the z correction of a light press
 PRESS_STEP = 1.5e-4  # m per frame: the press correction's limit
 SETTLED_M = 0.15e-3  # m: the hand is over the next touch point (laterally) within this
-MAX_REFINES = 4  # dips felt around per search
 UNLOADED = 0.4  # the press has fallen below this fraction of its set point: the support gives
 
 
@@ -138,23 +138,6 @@ class InsertionDemoConfig:
             raise ValueError("max_time must be positive and yaw_error_std >= 0")
 
 
-def peck_points(pitch: float, radius: float, first_sign: float, stagger: bool = False) -> np.ndarray:
-    """(N, 2) touch points of a square grid of `pitch` within `radius` of the origin,
-    nearest first: ring by ring of distance (the estimate's error has no preferred
-    direction), each ring walked round from the side `first_sign`. Every point of the
-    disc is within pitch/2 of one, per axis. `stagger` shifts the grid by half a pitch on
-    both axes: its points are the centres of the first grid's cells."""
-    k = int(np.ceil(radius / pitch))
-    ij = np.array([(i, j) for i in range(-k - 1, k + 2) for j in range(-k - 1, k + 2)], dtype=float)
-    xy = (ij + (0.5 if stagger else 0.0)) * pitch
-    r = np.linalg.norm(xy, axis=1)
-    keep = r <= radius + pitch / 2
-    xy, r = xy[keep], r[keep]
-    angle = np.mod(first_sign * np.arctan2(xy[:, 1], xy[:, 0]), 2 * np.pi)
-    order = np.lexsort((angle, np.round(r / pitch)))
-    return xy[order]
-
-
 class InsertionDemonstrator:
     """`reset(seed, obs, priv, frame_dt, width)`, then `act(obs, priv, t)` every frame
     until `done`. `events` lists what was felt and when; `stage` is the current stage."""
@@ -183,7 +166,8 @@ class InsertionDemonstrator:
         self._w0 = np.zeros(6)  # the wrench carried in free air (held object's weight)
         self._prev_imu = None
         self._best_drop, self._stall, self._jams = -np.inf, 0, 0
-        self._points, self._wp, self._phase = np.zeros((0, 3)), 0, "move"
+        self._search: TouchSearch | None = None
+        self._phase = "move"
         self._pushed = 0
         self._to("reach")
         self._goal = self._reach_goal(above=True)
@@ -395,16 +379,11 @@ class InsertionDemonstrator:
             self._to("push")
             return
         c = self.cfg
-        pts = peck_points(c.search_pitch, c.search_radius, self.search_sign)
-        self._points = self._on_board(pts[np.any(pts != 0, axis=1)])  # not the touch itself
-        self._wp, self._phase, self._pass, self._refined = 0, "move", 0, 0
+        # on a grid along the hole's x, y in the world's horizontal plane
+        self._search = TouchSearch(self.contact_pos[:2], self.scene.hole_R[:2, :2], c.search_pitch,
+                                   c.search_radius, self.search_sign, c.yaw_wiggle)
+        self._phase = "move"
         self._to("search", -self.pauses[1])
-
-    def _on_board(self, pts: np.ndarray, dyaw: float = 0.0) -> np.ndarray:
-        """(N, 3) search points: world xy of offsets given in the hole's axes around the
-        first touch, and the turn (rad) off the carry heading to touch them with."""
-        axes = self.scene.hole_R[:2, :2]  # the hole's x, y in the world's horizontal plane
-        return np.column_stack([self.contact_pos[:2] + pts @ axes.T, np.full(len(pts), dyaw)])
 
     def _height_over_board(self, pos: np.ndarray) -> float:
         """m of the object's bottom above the board's top face as seen (vision's estimate)."""
@@ -417,19 +396,17 @@ class InsertionDemonstrator:
             return
         if self._dropped(pos) > self.cfg.drop_depth:
             self._event("opening_found", searched_m=float(np.linalg.norm(pos[:2] - self.contact_pos[:2])),
-                        jolt=self.detector.jolt(left, right), point=self._wp)
+                        jolt=self.detector.jolt(left, right), point=self._search.index)
             self._to("insert")
             return
-        if self._wp >= len(self._points):
-            if self._pass == 0:  # the whole disc felt flat: again, half a pitch over
-                self._event("search_staggered", points=len(self._points))
-                pts = peck_points(self.cfg.search_pitch, self.cfg.search_radius, -self.search_sign, stagger=True)
-                self._points = np.vstack([self._points, self._on_board(pts)])
-                self._pass = 1
-            else:
-                self._event("opening_not_found")
-                self._to("failed")
-                return
+        search = self._search
+        was_staggered, touched = search.staggered, len(search.points)
+        if search.exhausted():
+            self._event("opening_not_found")
+            self._to("failed")
+            return
+        if search.staggered and not was_staggered:  # the whole disc felt flat: again, half a pitch over
+            self._event("search_staggered", points=touched)
         getattr(self, f"_search_{self._phase}")(pos, wrench)
         self._limit_lead(pos)
 
@@ -439,7 +416,7 @@ class InsertionDemonstrator:
 
     def _search_move(self, pos, wrench) -> None:
         """Off the board and over to the next point."""
-        x, y, dyaw = self._points[self._wp]
+        x, y, dyaw = self._search.current
         goal = np.array([x, y, self._height(self.cfg.search_lift)])
         self.R = rot_z(dyaw) @ self._R_carry  # a turn of a fraction of a degree: one frame
         self.speed = self.cfg.transfer_speed  # short hops: no ramp
@@ -454,29 +431,14 @@ class InsertionDemonstrator:
         press = self._press_force(wrench)
         dipped = self._dropped(pos) > c.dip_depth
         if press > c.felt_board and not (dipped and press < c.dip_press):
-            if dipped and self._refined < MAX_REFINES:
-                self._refine_around(self._points[self._wp])
-            self._wp += 1
+            if dipped:
+                index, added = self._search.index, self._search.refine_around_current()
+                if added:
+                    self._event("dip", point=index, added=added)
+            self._search.advance()
             self._phase = "move"
             return
         self.target = self.target + self.cfg.peck_speed * self.dt * self._down
-
-    def _refine_around(self, point: np.ndarray) -> None:
-        """A dip: the object is partly over the opening. Try this point turned by
-        +-yaw_wiggle (the heading by sight is off by a few tenths of a degree, which a
-        two-prong peg or a long one cannot take), then the eight points half a pitch around
-        it (axes first), skipping any near a point already touched."""
-        h, w = 0.5 * self.cfg.search_pitch, self.cfg.yaw_wiggle
-        touched = self._points[: self._wp + 1]
-        ring = np.array([(h, 0), (-h, 0), (0, h), (0, -h), (h, h), (-h, h), (h, -h), (-h, -h)])
-        near = [np.array([*xy, 0.0]) for xy in point[:2] + ring @ self.scene.hole_R[:2, :2].T
-                if np.min(np.linalg.norm(touched[:, :2] - xy, axis=1)) > 0.5 * h]
-        turned = [np.array([point[0], point[1], point[2] + d]) for d in (w, -w)] if point[2] == 0 and w > 0 else []
-        new = turned + near
-        if new:
-            self._refined += 1
-            self._event("dip", point=self._wp, added=len(new))
-            self._points = np.vstack([touched, new, self._points[self._wp + 1:]])
 
     def _stage_insert(self, pos, R_meas, wrench, touched, left, right) -> None:
         c = self.cfg
@@ -533,7 +495,7 @@ class InsertionDemonstrator:
             # wedged on the rim, not in: back to the touch height and on to the next leg
             self.target = self.target - self._down * float(self._down @ (self.target - self.contact_pos))
             self._resume_search = False
-            self._event("search_resumed", point=self._wp)
+            self._event("search_resumed", point=self._search.index)
             self._phase = "move"
             self._to("search")
             return
