@@ -214,9 +214,13 @@ def test_a_dip_at_a_turned_point_does_not_turn_again_and_refines_are_bounded():
 
 def test_the_search_goes_over_the_staggered_grid_once_then_ends():
     search = _search_at([[0.0, 0.0, 0.0]], index=1)
-    assert not search.exhausted() and search.staggered  # the second grid is queued
+    assert search.exhausted and not search.staggered
+    search.queue_staggered()  # the second grid
+    assert not search.exhausted and search.staggered
     search.index = len(search.points)
-    assert search.exhausted()
+    assert search.exhausted
+    with pytest.raises(RuntimeError):
+        search.queue_staggered()
 
 
 class SpikyStandInWorld(StandInWorld):

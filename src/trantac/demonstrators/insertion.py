@@ -38,6 +38,7 @@ import numpy as np
 
 from trantac.demonstrators.detect import ContactDetector, DetectorConfig, contact_signature
 from trantac.demonstrators.scene import SceneEstimate, rot_z, wrap, yaw_of
+from trantac.demonstrators.scripted import draw_tremor, tremor_at
 from trantac.demonstrators.touch_search import TouchSearch, peck_points
 from trantac import geometry as geo
 
@@ -181,7 +182,7 @@ class InsertionDemonstrator:
         self.press = u(c.press_force)
         self.settle, self.reaction, self.hold = i(c.settle_frames), i(c.reaction_frames), i(c.hold_frames)
         self.pauses = [i(c.pause_frames) for _ in range(2)]
-        self.tremor = [(u(c.tremor_amp), u(c.tremor_hz), rng.uniform(0, 2 * np.pi, 3)) for _ in range(2)]
+        self.tremor = draw_tremor(rng, c.tremor_amp, c.tremor_hz)
         self.search_sign = float(rng.choice([-1.0, 1.0]))  # which side of the touch it tries first
 
     # ---- helpers -----------------------------------------------------------------
@@ -253,14 +254,8 @@ class InsertionDemonstrator:
         """m the hand has gone down since the touch (the object's depth below the rim, by feel)."""
         return float(self._down @ (pos - self.contact_pos))
 
-    def _tremor(self) -> np.ndarray:
-        out = np.zeros(3)
-        for amp, hz, ph in self.tremor:
-            out += amp * np.sin(2 * np.pi * hz * self.t + ph)
-        return out
-
     def _action(self) -> np.ndarray:
-        return np.concatenate([self.target + self._tremor(), geo.mat_to_rot6d(self.R), [self.width]]).astype(np.float32)
+        return np.concatenate([self.target + tremor_at(self.tremor, self.t), geo.mat_to_rot6d(self.R), [self.width]]).astype(np.float32)
 
     # ---- one frame ---------------------------------------------------------------
     def act(self, obs: dict, priv: dict, t: float) -> np.ndarray:
@@ -356,8 +351,9 @@ class InsertionDemonstrator:
             self.counter -= 1
             self.detector.reset()
             return
-        if touched and self._height_over_board(pos) > self.cfg.touch_window:
-            self._event("false_touch", height_m=self._height_over_board(pos), force=self.detector.force)
+        height = self._height_over_board(pos)
+        if touched and height > self.cfg.touch_window:
+            self._event("false_touch", height_m=height, force=self.detector.force)
             self.detector.reset()
             touched = False
         if touched:
@@ -400,13 +396,13 @@ class InsertionDemonstrator:
             self._to("insert")
             return
         search = self._search
-        was_staggered, touched = search.staggered, len(search.points)
-        if search.exhausted():
-            self._event("opening_not_found")
-            self._to("failed")
-            return
-        if search.staggered and not was_staggered:  # the whole disc felt flat: again, half a pitch over
-            self._event("search_staggered", points=touched)
+        if search.exhausted:
+            if search.staggered:
+                self._event("opening_not_found")
+                self._to("failed")
+                return
+            self._event("search_staggered", points=len(search.points))  # the whole disc felt flat
+            search.queue_staggered()  # again, half a pitch over
         getattr(self, f"_search_{self._phase}")(pos, wrench)
         self._limit_lead(pos)
 

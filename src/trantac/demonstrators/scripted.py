@@ -133,6 +133,20 @@ class Senses:
         return np.asarray(self.priv["correction_gripper"], dtype=np.float64)[:2]
 
 
+def draw_tremor(rng: np.random.Generator, amp: tuple[float, float], hz: tuple[float, float]) -> list:
+    """A hand's physiological tremor for one episode: two sinusoids, each with an amplitude
+    (m per axis) and a frequency drawn from the ranges and a random phase per axis."""
+    return [(float(rng.uniform(*amp)), float(rng.uniform(*hz)), rng.uniform(0, 2 * np.pi, 3)) for _ in range(2)]
+
+
+def tremor_at(tremor: list, t: float) -> np.ndarray:
+    """(3,) m: the tremor's offset of the hand at time t."""
+    out = np.zeros(3)
+    for amp, hz, ph in tremor:
+        out += amp * np.sin(2 * np.pi * hz * t + ph)
+    return out
+
+
 class ScriptedDemonstrator:
     """`reset(seed, obs, priv, frame_dt, width)`, then `act(obs, priv, t)` every frame
     until `done`. `events` lists what was felt and when; `stage` is the current stage."""
@@ -182,7 +196,7 @@ class ScriptedDemonstrator:
         self.reaction = int(rng.integers(c.reaction_frames[0], c.reaction_frames[1] + 1))
         self.pauses = [int(rng.integers(c.pause_frames[0], c.pause_frames[1] + 1)) for _ in range(2)]
         self.hold = int(rng.integers(c.hold_frames[0], c.hold_frames[1] + 1))
-        self.tremor = [(u(c.tremor_amp), u(c.tremor_hz), rng.uniform(0, 2 * np.pi, 3)) for _ in range(2)]
+        self.tremor = draw_tremor(rng, c.tremor_amp, c.tremor_hz)
 
     # ---- one frame ---------------------------------------------------------------
     def act(self, obs: dict, priv: dict, t: float) -> np.ndarray:
@@ -459,11 +473,5 @@ class ScriptedDemonstrator:
             self._stall = 0
             self._to("unjam", LIFT_FRAMES)
 
-    def _tremor(self) -> np.ndarray:
-        out = np.zeros(3)
-        for amp, hz, ph in self.tremor:
-            out += amp * np.sin(2 * np.pi * hz * self.t + ph)
-        return out
-
     def _action(self) -> np.ndarray:
-        return np.concatenate([self.target + self._tremor(), self.rot6d, [self.width]]).astype(np.float32)
+        return np.concatenate([self.target + tremor_at(self.tremor, self.t), self.rot6d, [self.width]]).astype(np.float32)

@@ -60,17 +60,18 @@ class TouchSearch:
     def advance(self) -> None:
         self.index += 1
 
+    @property
     def exhausted(self) -> bool:
-        """Whether every queued point has been touched; the first time, the staggered grid
-        is queued and the search goes on (False)."""
-        if self.index < len(self.points):
-            return False
+        """Whether every queued point has been touched."""
+        return self.index >= len(self.points)
+
+    def queue_staggered(self) -> None:
+        """Queue the grid shifted by half a pitch (once: the second pass over the disc)."""
         if self.staggered:
-            return True
+            raise RuntimeError("the staggered grid is queued once per search")
         pts = peck_points(self.pitch, self.radius, -self.first_sign, stagger=True)
         self.points = np.vstack([self.points, self._on_board(pts)])
         self.staggered = True
-        return False
 
     def refine_around_current(self) -> int:
         """A dip at the current point: queue it turned by +-yaw_wiggle (sight's heading is
