@@ -68,14 +68,21 @@ def full_config(workers: int = 2, controls: str = "all") -> DemoConfig:
     return DemoConfig(workers=workers, controls=controls, control_exp2=ctrl)
 
 
-def collect_stage(path: Path, n: int, seed: int, progress: bool) -> dict:
-    from trantac.data.record import CollectConfig, collect
+def committed_count(path: Path) -> int:
+    """Episodes already committed to the store at path (0 if there is none yet): what a
+    rerun of a collection stage does not record again."""
     from trantac.data.writer import EpisodeStore
 
-    have = 0
-    if path.exists():
-        with EpisodeStore(path) as store:
-            have = len(store.committed())
+    if not path.exists():
+        return 0
+    with EpisodeStore(path) as store:
+        return len(store.committed())
+
+
+def collect_stage(path: Path, n: int, seed: int, progress: bool) -> dict:
+    from trantac.data.record import CollectConfig, collect
+
+    have = committed_count(path)
     if have >= n:
         return {"committed": 0, "already": have, "seconds": 0.0}
     ccfg = CollectConfig(object="prism40", episodes=n - have, images=False, base_seed=seed)

@@ -58,12 +58,9 @@ def quick_config() -> Exp1DemoConfig:
 
 def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool) -> dict:
     from trantac.data.record_insertion import InsertionCollectConfig, collect_insertion
-    from trantac.data.writer import EpisodeStore
+    from trantac.evaluation.pipeline import committed_count
 
-    have = 0
-    if path.exists():
-        with EpisodeStore(path) as store:
-            have = len(store.committed())
+    have = committed_count(path)
     if have >= n:
         return {"committed": 0, "already": have, "seconds": 0.0}
     stats = collect_insertion(path, InsertionCollectConfig(task=task, episodes=n - have, images=True,

@@ -12,6 +12,14 @@ from trantac.sim.objects import ObjectSpec, ellipse_vertices
 BOARD_HALF = 0.06  # m, half the board's outer size
 GRIPPER_MASS = 0.6  # kg, gripper housing below the F/T sensor
 FLANGE_Z = -0.12  # m, F/T sensor (flange) position in the gripper frame
+# The hand's sensors, in the order the worlds read them from sensordata: both tips'
+# accelerometer and gyro, then the wrist F/T at the flange.
+HAND_SENSORS = """<accelerometer name="acc_left" site="imu_left"/>
+    <gyro name="gyro_left" site="imu_left"/>
+    <accelerometer name="acc_right" site="imu_right"/>
+    <gyro name="gyro_right" site="imu_right"/>
+    <force name="ft_force" site="ft"/>
+    <torque name="ft_torque" site="ft"/>"""
 WRIST_FOVY_DEG = 45.0  # vertical field of view of the wrist camera (a real one is cropped to it)
 EDGE_RADIUS = 3e-4  # m, rounding of the opening's rim (printed PLA edges: 0.2-0.4 mm)
 # Contact impedance rising from 0 at first touch to 0.95 at 50 um of penetration: the force
@@ -171,12 +179,7 @@ def build_mjcf(cfg: WorldConfig, obj: ObjectSpec) -> str:
     {_arm_actuators(cfg)}
   </actuator>
   <sensor>
-    <accelerometer name="acc_left" site="imu_left"/>
-    <gyro name="gyro_left" site="imu_left"/>
-    <accelerometer name="acc_right" site="imu_right"/>
-    <gyro name="gyro_right" site="imu_right"/>
-    <force name="ft_force" site="ft"/>
-    <torque name="ft_torque" site="ft"/>
+    {HAND_SENSORS}
     <!-- privileged: net object-board contact force, per sample, for the probe and tests -->
     <contact name="touch" body1="object" body2="board" data="found force" reduce="netforce" num="1"/>
   </sensor>

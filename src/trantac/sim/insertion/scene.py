@@ -18,7 +18,8 @@ import numpy as np
 from trantac.sim.gripper import FINGER_GEOM, FINGER_MASS, NO_COL, _tip_body, f9
 from trantac.sim.insertion.config import InsertionWorldConfig
 from trantac.sim.insertion.parts import Prong, TaskSpec
-from trantac.sim.mjcf import CONTACT_SOLIMP, EDGE_RADIUS, FLANGE_Z, GRIPPER_MASS, _arm_actuators, _arm_joints
+from trantac.sim.mjcf import (CONTACT_SOLIMP, EDGE_RADIUS, FLANGE_Z, GRIPPER_MASS, HAND_SENSORS, _arm_actuators,
+                              _arm_joints)
 
 # Collision groups: the object (type 2) collides with the supports (board, table, holder:
 # type 1) and with the pads (type 4); nothing else collides.
@@ -265,12 +266,7 @@ def build_scene(cfg: InsertionWorldConfig, task: TaskSpec) -> str:
     {finger_actuators(cfg)}
   </actuator>
   <sensor>
-    <accelerometer name="acc_left" site="imu_left"/>
-    <gyro name="gyro_left" site="imu_left"/>
-    <accelerometer name="acc_right" site="imu_right"/>
-    <gyro name="gyro_right" site="imu_right"/>
-    <force name="ft_force" site="ft"/>
-    <torque name="ft_torque" site="ft"/>
+    {HAND_SENSORS}
     {_contact_sensor("touch", "board")}
     {_contact_sensor("on_table", "table")}
     {_contact_sensor("in_holder", "holder") if task.holder is not None else ""}
