@@ -42,7 +42,11 @@ def test_train_tactile_writes_a_loadable_policy(store, tmp_path, capsys):
 def test_vision_variant_takes_the_image_shape_from_the_data(store, tmp_path):
     out = tmp_path / "vis"
     assert _train(store, out, "--policy", "vision_force") == 0
-    assert PolicyRunner.from_pretrained(out).config.image_shape == (3, 32, 32)
+    config = PolicyRunner.from_pretrained(out).config
+    assert config.image_shape == (3, 32, 32)
+    assert not config.gripper_state  # auto: these demonstrations never move the gripper
+    assert _train(store, tmp_path / "grip", "--policy", "vision", "--gripper-state", "on") == 0
+    assert PolicyRunner.from_pretrained(tmp_path / "grip").config.gripper_state
 
 
 def test_bad_input_gives_an_error_not_a_traceback(tmp_path, capsys):

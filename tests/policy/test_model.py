@@ -133,3 +133,19 @@ def test_conditioning_pose_is_relative_in_xy_only():
         a = pol.encode_obs(obs)
         obs["observation.state.ee_pose"] = shifted
         assert torch.allclose(pol.encode_obs(obs), a, atol=1e-5)
+
+
+def test_gripper_state_conditions_the_policy_and_is_required():
+    cfg = tiny_config("vision", gripper_state=True)
+    assert "observation.state.gripper" in cfg.observation_keys
+    assert "observation.state.gripper" not in tiny_config("vision").observation_keys
+    pol = DiffusionPolicy(cfg).eval()
+    batch = fake_obs(cfg)
+    batch["observation.state.gripper"] = torch.full((2, cfg.obs_horizon, 1), 0.032)
+    open_cond = pol.encode_obs(batch)
+    closed = dict(batch, **{"observation.state.gripper": torch.zeros(2, cfg.obs_horizon, 1)})
+    assert not torch.allclose(open_cond, pol.encode_obs(closed))
+    assert open_cond.shape[1] == pol.global_cond_dim
+    del batch["observation.state.gripper"]
+    with pytest.raises(KeyError, match="observation.state.gripper"):
+        pol.compute_loss(batch)

@@ -130,3 +130,23 @@ def test_imu_zeroed_control_gives_the_policy_and_the_tilt_guard_no_touch(zeroed)
     assert len(policy.seen) == len(guard_seen) == 2 * stats.frames > 0
     for seen in (np.concatenate(policy.seen), np.concatenate(guard_seen)):
         assert seen.any() != zeroed
+
+
+class _OpeningPolicy(ConstantPolicy):
+    def observe(self, obs) -> None:
+        super().observe(obs)
+        self.openings = getattr(self, "openings", []) + [obs.get("observation.state.gripper")]
+
+
+def test_the_measured_gripper_opening_is_observed_where_the_robot_can_tell_it():
+    policy = _OpeningPolicy([0.0, 0.0, 0.07], width=0.03)
+    world, be, loop = make(policy)
+    loop.run(0.3, gripper_width=0.04)
+    assert policy.openings and all(o is None for o in policy.openings)  # FakeWorld cannot tell
+    policy = _OpeningPolicy([0.0, 0.0, 0.07], width=0.03)
+    world, be, loop = make(policy)
+    world.gripper_width = lambda: world.width - 0.001  # measured: squeezed 1 mm under the command
+    loop.run(0.3, gripper_width=0.04)
+    seen = np.array([o for o in policy.openings])
+    assert seen.shape[1:] == (1,) and seen.dtype == np.float32
+    assert seen[-1, 0] == pytest.approx(0.029, abs=1e-6)  # the policy's own command, measured

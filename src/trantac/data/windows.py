@@ -34,6 +34,7 @@ IMU_KEYS = {tip: f"observation.imu.{tip}" for tip in L.TIPS}
 IMAGE = "observation.image.wrist"
 POSE = "observation.state.ee_pose"
 WRENCH = "observation.state.wrench"
+GRIPPER = "observation.state.gripper"
 ACTION = "action"
 
 
@@ -64,6 +65,7 @@ class _Cached:
     end: dict[str, np.ndarray]  # tip -> (T,) int: samples with t <= frame t
     pose: np.ndarray  # (T, 9) float32
     wrench: np.ndarray  # (T, 6) float32
+    gripper: np.ndarray  # (T, 1) float32 measured opening, m
     action: np.ndarray  # (T, 10) float32
     image: np.ndarray | None  # (T, 3, H, W) uint8
     report: dict[str, TipReport] = field(default_factory=dict)
@@ -108,6 +110,7 @@ class WindowDataset:
     observation.image.wrist        (To, 3, H, W) float32 [0, 1]  (if the store has images)
     observation.state.ee_pose      (To, 9)      float32 pos (m) + rot6d
     observation.state.wrench       (To, 6)      float32 N, N m
+    observation.state.gripper      (To, 1)      float32 measured opening, m
     action                         (Ta, 10)     float32
     action_is_pad                  (Ta,)        bool
     episode_index, frame_index     ()           int64
@@ -179,7 +182,8 @@ class WindowDataset:
         return _Cached(
             index=ep.index, frame_t=ft, imu=imu, end=end,
             pose=pose_to_vec9(ep.frames["ee_pos"], ep.frames["ee_quat"]).astype(np.float32),
-            wrench=ep.frames["wrench"].astype(np.float32), action=ep.frames["action"].astype(np.float32),
+            wrench=ep.frames["wrench"].astype(np.float32),
+            gripper=ep.frames["gripper"].astype(np.float32).reshape(-1, 1), action=ep.frames["action"].astype(np.float32),
             image=img, report=report,
         )
 
@@ -208,11 +212,20 @@ class WindowDataset:
             out[IMAGE] = e.image[frames].astype(np.float32) * np.float32(1 / 255)
         out[POSE] = e.pose[frames]
         out[WRENCH] = e.wrench[frames]
+        out[GRIPPER] = e.gripper[frames]
         out[ACTION] = e.action[np.minimum(steps, T - 1)]
         out["action_is_pad"] = steps > T - 1
         out["episode_index"] = np.int64(e.index)
         out["frame_index"] = np.int64(k)
         return out
+
+    @property
+    def gripper_moves(self) -> bool:
+        """Whether the demonstrations open or close the gripper (the measured opening spans
+        more than 1 mm): where they do, the opening tells the task's phases apart and a
+        policy should observe it (PolicyConfig.gripper_state)."""
+        g = np.concatenate([e.gripper[:, 0] for e in self.episodes])
+        return bool(len(g) and g.max() - g.min() > 1e-3)
 
     def report(self) -> dict[int, dict[str, TipReport]]:
         """Episode index -> tip -> IMU timing health."""
@@ -221,11 +234,12 @@ class WindowDataset:
     def stats(self) -> dict[str, dict[str, np.ndarray]]:
         """{key: {"mean", "std", "min", "max"}} float32, over every stored frame / sample;
         shapes broadcast against the key's trailing dims: IMU (6,), image (3, 1, 1),
-        ee_pose (9,), wrench (6,), action (10,)."""
+        ee_pose (9,), wrench (6,), gripper (1,), action (10,)."""
         cols = {
             **{IMU_KEYS[tip]: np.concatenate([e.imu[tip] for e in self.episodes]) for tip in L.TIPS},
             POSE: np.concatenate([e.pose for e in self.episodes]),
             WRENCH: np.concatenate([e.wrench for e in self.episodes]),
+            GRIPPER: np.concatenate([e.gripper for e in self.episodes]),
             ACTION: np.concatenate([e.action for e in self.episodes]),
         }
         out = {k: _moments(v.astype(np.float64), axis=0) for k, v in cols.items()}

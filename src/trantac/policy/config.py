@@ -27,6 +27,7 @@ IMU_KEYS = ("observation.imu.left", "observation.imu.right")
 IMAGE_KEY = "observation.image.wrist"
 POSE_KEY = "observation.state.ee_pose"
 WRENCH_KEY = "observation.state.wrench"
+GRIPPER_KEY = "observation.state.gripper"
 ACTION_KEY = "action"
 
 VARIANTS = {
@@ -96,6 +97,14 @@ class PolicyConfig:
     # touch (the copycat problem of behaviour cloning with proprioceptive history). The
     # motion along the approach axis (descending or stopped by the board) stays visible.
     lateral_history: bool = False
+    # Condition on the measured gripper opening (m) of each observation step too. Off for
+    # Experiment 2, whose demonstrations hold the object throughout (the opening is
+    # constant). Where the demonstrations grasp (Experiment 1: 1.5 s of open approach,
+    # then ~20 s holding), the opening is what tells the phases apart: without it a still
+    # hand with open fingers is the moment before closing in every demonstration, the
+    # policy sampled the closing mode on a third of its calls during the approach (on the
+    # training episodes themselves), and in closed loop it closed 20-35 mm above the part.
+    gripper_state: bool = False
     image_shape: tuple[int, int, int] = (3, 96, 96)  # (C, H, W)
     # IMU encoder: a per-sample (or per-patch) linear map to imu_dim, then a transformer
     # over the window. imu_patch=1 is the paper's per-sample projection; a patch of p
@@ -238,6 +247,8 @@ class PolicyConfig:
             keys.extend(IMU_KEYS)
         if self.uses_force:
             keys.append(WRENCH_KEY)
+        if self.gripper_state:
+            keys.append(GRIPPER_KEY)
         return tuple(keys)
 
     @property
@@ -299,4 +310,4 @@ def make_config(variant: str, preset: str = "cpu", **overrides: Any) -> PolicyCo
 
 
 __all__ = ["PolicyConfig", "make_config", "VARIANTS", "PRESETS", "SAMPLERS", "IMU_KEYS",
-           "IMAGE_KEY", "POSE_KEY", "WRENCH_KEY", "ACTION_KEY"]
+           "IMAGE_KEY", "POSE_KEY", "WRENCH_KEY", "GRIPPER_KEY", "ACTION_KEY"]

@@ -7,7 +7,8 @@ Per observation step the variant contributes tokens: vision (1), IMU left and ri
 (one each, same encoder, tip embedding), force (1). The tokens of all To steps go
 through the fusion transformer together (multi-modal and temporal integration), are
 concatenated and projected to `obs_feature_dim` (the paper's 512), and are concatenated
-with the normalised end-effector poses of the To steps: the U-Net's FiLM condition.
+with the normalised end-effector poses of the To steps (and, with `gripper_state`, the
+measured gripper openings): the U-Net's FiLM condition.
 The `vision` variant, as in the paper, concatenates the per-frame ResNet features with
 the pose directly; `proprio` conditions on the poses alone.
 """
@@ -24,7 +25,7 @@ from diffusers import DDIMScheduler, DDPMScheduler
 from torch import nn
 
 from trantac.policy import consistency
-from trantac.policy.config import ACTION_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WRENCH_KEY, PolicyConfig
+from trantac.policy.config import ACTION_KEY, GRIPPER_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WRENCH_KEY, PolicyConfig
 from trantac.policy.encoders import FusionTransformer, ForceEncoder, IMUEncoder
 from trantac.policy.normalize import Normalizer
 from trantac.policy.unet import ConditionalUnet1D
@@ -48,6 +49,8 @@ class DiffusionPolicy(nn.Module):
             specs.update({k: ("standard", cfg.imu_channels) for k in IMU_KEYS})
         if cfg.uses_force:
             specs[WRENCH_KEY] = ("standard", cfg.wrench_dim)
+        if cfg.gripper_state:
+            specs[GRIPPER_KEY] = ("minmax", 1)
         self.normalizer = Normalizer(specs)
 
         modalities: list[int] = []
@@ -75,7 +78,7 @@ class DiffusionPolicy(nn.Module):
             obs_dim = cfg.obs_feature_dim
         elif cfg.uses_vision:
             obs_dim = cfg.obs_horizon * cfg.vision_dim
-        self.global_cond_dim = obs_dim + cfg.obs_horizon * cfg.pose_dim
+        self.global_cond_dim = obs_dim + cfg.obs_horizon * (cfg.pose_dim + cfg.gripper_state)
         if cfg.uses_imu and cfg.touch_aux_weight > 0:  # see PolicyConfig.touch_aux_weight
             n_in = cfg.obs_horizon * len(IMU_KEYS) * cfg.imu_dim
             self.touch_head = nn.Sequential(nn.Linear(n_in, 128), nn.Mish(), nn.Linear(128, len(TOUCH_CLASSES)))
@@ -170,7 +173,10 @@ class DiffusionPolicy(nn.Module):
             feats.append(self.obs_proj(tok.flatten(1)))
         elif parts:
             feats.append(parts[0].flatten(1))
-        return torch.cat([*feats, pose.flatten(1)], dim=-1), imu_tok
+        state = [pose.flatten(1)]
+        if cfg.gripper_state:  # (B, To, 1) measured opening, m
+            state.append(self.normalizer.normalize(GRIPPER_KEY, self._check(obs, GRIPPER_KEY, (1,))).flatten(1))
+        return torch.cat([*feats, *state], dim=-1), imu_tok
 
     # ---------------------------------------------------------------- training
     def forward(self, batch: Batch, noise: torch.Tensor | None = None,

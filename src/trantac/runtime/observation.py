@@ -4,7 +4,8 @@ streams and the camera into the policy's observation dict (STYLE item 5).
 The dict has the env's keys without batch/time dims (DESIGN.md contract):
 `observation.imu.left` / `.right` (W, 6) float32 SI, `observation.image.wrist` (3, H, W)
 float32 in [0, 1] (only when a camera is given), `observation.state.ee_pose` (9,)
-pos + rot6d, `observation.state.wrench` (6,) N, N m in the gripper frame.
+pos + rot6d, `observation.state.wrench` (6,) N, N m in the gripper frame, and
+`observation.state.gripper` (1,) m, the measured opening, where the robot can tell it.
 """
 
 from __future__ import annotations
@@ -59,6 +60,9 @@ class ObservationAssembler:
             "observation.state.ee_pose": np.concatenate([pos, geo.quat_to_rot6d(quat)]).astype(np.float32),
             "observation.state.wrench": np.asarray(self.robot.wrench(), dtype=np.float32),
         }
+        opening = self.robot.measured_gripper_width()
+        if opening is not None:
+            data["observation.state.gripper"] = np.array([opening], dtype=np.float32)
         if self.zero_imu_readings:
             data["observation.imu.left"] = np.zeros_like(data["observation.imu.left"])
             data["observation.imu.right"] = np.zeros_like(data["observation.imu.right"])

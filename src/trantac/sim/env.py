@@ -6,6 +6,7 @@ or time dims):
   observation.image.wrist        (3, H, W) float32 in [0, 1] (absent if cfg.render is off)
   observation.state.ee_pose      (9,) float32: measured TCP position + rot6d
   observation.state.wrench       (6,) float32: wrist F/T (N, N m), gripper frame, tared
+  observation.state.gripper      (1,) float32: measured gripper opening (m)
 Action (10,) float32: absolute TCP target position (3, m, world) + rot6d (6) + gripper
 width (1, m). Within a step the target moves linearly from the previous target to the
 action's (a robot's interpolator), limited to the arm's speed limits.
@@ -55,6 +56,7 @@ def observation_space(wc) -> spaces.Dict:
         "observation.imu.right": imu_box,
         "observation.state.ee_pose": spaces.Box(-np.inf, np.inf, (9,), np.float32),
         "observation.state.wrench": spaces.Box(-np.inf, np.inf, (6,), np.float32),
+        "observation.state.gripper": spaces.Box(0.0, np.inf, (1,), np.float32),
     }
     if wc.render:
         obs["observation.image.wrist"] = spaces.Box(0.0, 1.0, (3, wc.image_height, wc.image_width), np.float32)
@@ -164,6 +166,7 @@ class SlotInsertionEnv(gym.Env):
             "observation.imu.right": (self._win_r * scale).astype(np.float32),
             "observation.state.ee_pose": geo.pose_to_vec9(p, q).astype(np.float32),
             "observation.state.wrench": w.wrench().astype(np.float32),
+            "observation.state.gripper": np.array([w.gripper_width()], np.float32),
         }
         if self.config.world.render:
             img = w.render()

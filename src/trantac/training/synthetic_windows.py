@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from trantac.policy.config import IMAGE_KEY, IMU_KEYS, POSE_KEY, WRENCH_KEY
+from trantac.policy.config import GRIPPER_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WRENCH_KEY
 from trantac.sensing.timing import IMU_RATE_HZ, IMU_WINDOW
 
 
@@ -64,6 +64,7 @@ class SyntheticWindowDataset:
             IMAGE_KEY: img.astype(np.float32),
             POSE_KEY: pose.astype(np.float32),
             WRENCH_KEY: rng.normal(0, 0.1, (self.to, 6)).astype(np.float32),
+            GRIPPER_KEY: np.full((self.to, 1), 0.02, np.float32),
             "action": action.astype(np.float32),
             "action_is_pad": np.zeros(self.ta, bool),
         }
@@ -72,7 +73,7 @@ class SyntheticWindowDataset:
         if self._stats is None:
             items = [self[i] for i in range(self.n) if i != self.nan_at]
             out = {}
-            for key in (*IMU_KEYS, POSE_KEY, WRENCH_KEY, "action"):
+            for key in (*IMU_KEYS, POSE_KEY, WRENCH_KEY, GRIPPER_KEY, "action"):
                 v = np.stack([it[key] for it in items]).astype(np.float64)
                 v = v.reshape(-1, v.shape[-1])
                 out[key] = {"mean": v.mean(0), "std": v.std(0), "min": v.min(0), "max": v.max(0)}

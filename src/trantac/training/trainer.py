@@ -120,7 +120,8 @@ class Trainer:
         want = {"observation.image.wrist": c.image_shape,
                 "observation.imu.left": (c.imu_window, c.imu_channels),
                 "observation.imu.right": (c.imu_window, c.imu_channels),
-                "observation.state.ee_pose": (c.pose_dim,), "observation.state.wrench": (c.wrench_dim,)}
+                "observation.state.ee_pose": (c.pose_dim,), "observation.state.wrench": (c.wrench_dim,),
+                "observation.state.gripper": (1,)}
         for key in self.cache.keys:
             got = self.cache.shape(key)
             exp = (c.action_horizon, c.action_dim) if key == ACTION_KEY else (c.obs_horizon, *want[key])

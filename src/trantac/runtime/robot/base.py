@@ -72,6 +72,11 @@ class Robot(ABC):
         deploy loop holds. None where the backend cannot tell."""
         return None
 
+    def measured_gripper_width(self) -> float | None:
+        """The fingers' measured opening (m): the policy's `observation.state.gripper`.
+        None where the backend cannot tell."""
+        return None
+
     def fault(self) -> str | None:
         """Why the arm cannot take commands now (a controller fault, a lost link), or
         None while it can. Polled by the deploy loop at every observation frame."""

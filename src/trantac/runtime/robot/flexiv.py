@@ -252,6 +252,10 @@ class FlexivRobot(Robot):
         except Exception as exc:
             raise RobotError(f"Flexiv gripper states unreadable: {exc}") from exc
 
+    def measured_gripper_width(self) -> float | None:
+        # the RDK's gripper state is the measured opening; it is also what holding needs
+        return self.gripper_width()
+
     # --- commands -----------------------------------------------------------------
     def set_ee_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
         self._target = (np.asarray(pos, float).copy(), np.asarray(quat, float).copy())

@@ -65,6 +65,10 @@ class SimRobot(Robot):
         fn = getattr(self.world, "gripper_command", None)
         return float(fn()) if callable(fn) else None
 
+    def measured_gripper_width(self) -> float | None:
+        fn = getattr(self.world, "gripper_width", None)
+        return float(fn()) if callable(fn) else None
+
 
 class GraspingSimRobot(SimRobot):
     """SimRobot for a world where the gripper picks the object up (InsertionWorld).
