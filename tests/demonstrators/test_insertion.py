@@ -242,3 +242,17 @@ def test_a_touch_felt_high_over_the_board_is_no_touch():
     false = next(e for e in agent.events if e["name"] == "false_touch")
     assert false["height_m"] > InsertionDemoConfig().touch_window
     assert out.success and names.index("false_touch") < names.index("touch"), names
+
+
+def test_the_start_wait_holds_the_hand_still_and_open_then_the_episode_succeeds():
+    actions = {}
+    for wait in ((0, 0), (6, 6)):
+        env, agent = StandInWorld(), InsertionDemonstrator(InsertionDemoConfig(start_wait_frames=wait))
+        acts = []
+        out = run_with_options(env, agent, 3, None, lambda f: acts.append(np.asarray(f.action)))
+        assert out.success
+        actions[wait] = np.array(acts)
+    waited, plain = actions[(6, 6)], actions[(0, 0)]
+    assert np.ptp(waited[:6, :3], axis=0).max() < 2e-5  # only the tremor moves the target
+    assert np.all(waited[:6, 9] == plain[0, 9]) and plain[0, 9] > 0  # open
+    assert np.linalg.norm(waited[6, :3] - waited[5, :3]) > 0  # then it moves

@@ -31,6 +31,10 @@ class InsertionCollectConfig:
     clearance: float = 0.25e-3  # m per side
     keep_failures: bool = False  # False: a failed demonstration is dropped and retried
     retries: int = 3
+    # frames (24 Hz) the hand waits, still and open, before it first moves: 0.2-1.0 s, so
+    # that the demonstrations hold the still, open start a policy's rollout begins with
+    # (InsertionDemoConfig.start_wait_frames)
+    start_wait_frames: tuple[int, int] = (5, 24)
 
     def __post_init__(self) -> None:
         from trantac.demonstrators.insertion_eval import TASKS
@@ -71,11 +75,11 @@ def collect_insertion(out: str | os.PathLike, cfg: InsertionCollectConfig, progr
     """Record `cfg.episodes` demonstrations of `cfg.task` (appending after committed ones)."""
     from tqdm import tqdm
 
-    from trantac.demonstrators.insertion import InsertionDemonstrator
+    from trantac.demonstrators.insertion import InsertionDemoConfig, InsertionDemonstrator
     from trantac.demonstrators.insertion_eval import make_task_env
 
     env = make_task_env(cfg.task, render=cfg.images, clearance=cfg.clearance)
-    agent = InsertionDemonstrator()
+    agent = InsertionDemonstrator(InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames))
     t0 = time.perf_counter()
     stats = {"committed": 0, "dropped": 0, "failures_kept": 0, "max_contact_force_n": 0.0}
     with EpisodeStore(out) as store:

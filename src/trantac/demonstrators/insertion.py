@@ -42,7 +42,7 @@ from trantac.demonstrators.scripted import draw_tremor, tremor_at
 from trantac.demonstrators.touch_search import TouchSearch, peck_points
 from trantac import geometry as geo
 
-STAGES = ("reach", "close", "lift", "carry", "descend", "react", "search", "insert", "push", "unjam",
+STAGES = ("wait", "reach", "close", "lift", "carry", "descend", "react", "search", "insert", "push", "unjam",
           "hold", "done", "failed")
 ARRIVED_M = 0.8e-3  # m: the hand is where it was sent (measured TCP within this of the target)
 ARRIVED_RAD = 0.004  # rad: and turned as it was sent
@@ -106,6 +106,10 @@ class InsertionDemoConfig:
     close_timeout: int = 24  # frames: close without a felt touch after this long
     reaction_frames: tuple[int, int] = (1, 2)
     pause_frames: tuple[int, int] = (0, 2)  # hesitation before the descent and the search
+    # frames the hand waits, still and open, before it first moves (an operator taking in
+    # the scene). A policy's rollout starts from a still hand; demonstrations that move from
+    # their first frame show a still, open hand only where it is about to close on the part.
+    start_wait_frames: tuple[int, int] = (0, 0)
     hold_frames: tuple[int, int] = (3, 6)
     extra_depth: float = 1.0e-3  # m pushed beyond the success depth
     jam_frames: int = 12  # frames without depth progress that count as a jam
@@ -119,7 +123,7 @@ class InsertionDemoConfig:
     def __post_init__(self) -> None:
         for name in ("hole_error", "grasp_error", "reach_speed", "lift_speed", "carry_speed", "descend_speed",
                      "search_speed", "insert_speed", "press_force", "settle_frames", "reaction_frames",
-                     "pause_frames", "hold_frames", "tremor_amp", "tremor_hz"):
+                     "pause_frames", "hold_frames", "tremor_amp", "tremor_hz", "start_wait_frames"):
             lo, hi = getattr(self, name)
             if not 0 <= lo <= hi:
                 raise ValueError(f"{name} must be an ordered non-negative range, got {(lo, hi)}")
@@ -170,7 +174,7 @@ class InsertionDemonstrator:
         self._search: TouchSearch | None = None
         self._phase = "move"
         self._pushed = 0
-        self._to("reach")
+        self._to("wait", self.wait) if self.wait else self._to("reach")
         self._goal = self._reach_goal(above=True)
 
     def _draw_style(self, rng: np.random.Generator) -> None:
@@ -184,6 +188,8 @@ class InsertionDemonstrator:
         self.pauses = [i(c.pause_frames) for _ in range(2)]
         self.tremor = draw_tremor(rng, c.tremor_amp, c.tremor_hz)
         self.search_sign = float(rng.choice([-1.0, 1.0]))  # which side of the touch it tries first
+        # drawn last, and only when asked for, so that a demonstrator without it draws as before
+        self.wait = i(c.start_wait_frames) if c.start_wait_frames[1] > 0 else 0
 
     # ---- helpers -----------------------------------------------------------------
     def _event(self, name: str, **info) -> None:
@@ -285,6 +291,11 @@ class InsertionDemonstrator:
             self.target = self.target - 2e-4 * self._down
 
     # ---- stages ------------------------------------------------------------------
+    def _stage_wait(self, pos, R_meas, wrench, touched, left, right) -> None:
+        self.counter -= 1
+        if self.counter <= 0:
+            self._to("reach")
+
     def _stage_reach(self, pos, R_meas, wrench, touched, left, right) -> None:
         left_m = self._move_to(self._goal, self.v["reach"])
         turn_left = self._turn_to(self.scene.grasp_R)
