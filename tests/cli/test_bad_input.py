@@ -147,7 +147,7 @@ def test_ctrl_c_is_exit_130(monkeypatch, capsys):
     assert capsys.readouterr().err.strip() == "trantac data info: interrupted"
 
 
-@pytest.mark.parametrize("command", ["collect", "train", "eval exp2", "demo", "deploy", "sim probe",
+@pytest.mark.parametrize("command", ["collect", "train", "eval exp2", "eval exp1", "eval offline", "demo", "deploy", "sim probe",
                                      "sensor receive", "sensor stream"])
 def test_every_long_command_has_quiet(command, capsys):
     from trantac.cli.main import main

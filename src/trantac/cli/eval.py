@@ -54,8 +54,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--record-rollouts", type=int, default=1, help="rollouts to record with --record (default 1)")
     e.set_defaults(func=run_exp2_cli)
     from trantac.cli.eval_exp1 import register_exp1
+    from trantac.cli.eval_offline import register_offline
 
     register_exp1(esub)
+    register_offline(esub)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 

@@ -219,6 +219,11 @@ class WindowDataset:
         out["frame_index"] = np.int64(k)
         return out
 
+    def episode_ranges(self) -> list[tuple[int, int]]:
+        """(first, end) sample index of each episode, in order: its samples are its frames."""
+        ends = np.cumsum([len(e.frame_t) for e in self.episodes])
+        return [(int(b - len(e.frame_t)), int(b)) for b, e in zip(ends, self.episodes)]
+
     @property
     def gripper_moves(self) -> bool:
         """Whether the demonstrations open or close the gripper (the measured opening spans

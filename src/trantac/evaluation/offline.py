@@ -1,0 +1,115 @@
+"""Open-loop check of a policy on recorded demonstrations: `trantac eval offline`.
+
+Each episode's recorded observations go through the policy frame by frame, as the
+runtime feeds them (every 24 Hz frame observed, the runner's queues and tare reset at the
+episode start), and every frame's chunk is compared with what the demonstration did next.
+No simulation runs, so it takes seconds per episode; it tells whether the network has
+learned the demonstrations at all before a closed-loop evaluation is spent on it.
+
+What it reports, per episode and over all of them:
+- `position_error_mm`: the chunk's first target against the demonstration's (median, p90);
+- `early_close`: the share of frames more than `lead` frames before the demonstration
+  closes the gripper on which the policy's chunk would close it (the mean commanded
+  opening of its first `lead` rows below half the demonstration's open width: what
+  the ensembling mixes). A policy that closes early in closed loop does it here first;
+- `early_open`: the same for opening while the demonstration holds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class OfflineEpisode:
+    index: int
+    frames: int
+    position_error_mm: np.ndarray  # (T,) chunk row 0 against the demonstrated target
+    gripper_demo: np.ndarray  # (T,) m, the demonstrated command
+    gripper_policy: np.ndarray  # (T,) m, the mean of the chunk's first `lead` rows
+    z_demo: np.ndarray  # (T,) m
+    z_policy: np.ndarray  # (T,) m, chunk row 0
+    early_close: tuple[int, int]  # (frames closing early, frames eligible)
+    early_open: tuple[int, int]
+
+
+def _early(commanded: np.ndarray, demo: np.ndarray, lead: int, closing: bool) -> tuple[int, int]:
+    """Frames whose demonstration keeps the gripper as it is for the next `lead` frames
+    (open while `closing` is checked, closed otherwise) on which the policy's command
+    crosses half the open width."""
+    open_w = float(demo.max())
+    if open_w - float(demo.min()) < 1e-3:  # the gripper never moves: nothing to check
+        return 0, 0
+    half = 0.5 * (open_w + float(demo.min()))
+    is_open = demo > half
+    n = len(demo)
+    steady = np.array([bool(np.all(is_open[k:k + lead + 1] == (closing))) for k in range(n - lead)]
+                      + [False] * min(lead, n))
+    wrong = (commanded < half) if closing else (commanded > half)
+    return int(np.sum(steady & wrong)), int(np.sum(steady))
+
+
+def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> list[OfflineEpisode]:
+    """runner: a trantac.policy.PolicyRunner; dataset: a WindowDataset built for its config."""
+    from tqdm import tqdm
+
+    if not 1 <= lead <= runner.config.action_horizon:
+        raise ValueError(f"lead must be in [1, {runner.config.action_horizon}], got {lead}")
+    out = []
+    for lo, hi in tqdm(dataset.episode_ranges(), desc="offline", unit="ep", disable=not progress):
+        runner.reset()
+        err, gd, gp, zd, zp = [], [], [], [], []
+        for i in range(lo, hi):
+            s = dataset[i]
+            runner.observe({k: s[k][-1] for k in runner.keys})
+            chunk = runner.predict_chunk()
+            err.append(1e3 * float(np.linalg.norm(chunk[0, :3] - s["action"][0, :3])))
+            gd.append(float(s["action"][0, 9]))
+            gp.append(float(chunk[:lead, 9].mean()))
+            zd.append(float(s["action"][0, 2]))
+            zp.append(float(chunk[0, 2]))
+        gd_a, gp_a = np.array(gd), np.array(gp)
+        out.append(OfflineEpisode(int(dataset[lo]["episode_index"]), hi - lo, np.array(err), gd_a, gp_a,
+                                  np.array(zd), np.array(zp), _early(gp_a, gd_a, lead, True),
+                                  _early(gp_a, gd_a, lead, False)))
+    return out
+
+
+def summarize(episodes: list[OfflineEpisode]) -> dict:
+    err = np.concatenate([e.position_error_mm for e in episodes])
+    close = np.sum([e.early_close for e in episodes], axis=0)
+    open_ = np.sum([e.early_open for e in episodes], axis=0)
+    share = lambda k: None if k[1] == 0 else round(float(k[0] / k[1]), 4)  # noqa: E731
+    return {"episodes": len(episodes), "frames": int(len(err)),
+            "position_error_mm": {"median": round(float(np.median(err)), 3),
+                                  "p90": round(float(np.percentile(err, 90)), 3)},
+            "early_close": {"frames": int(close[0]), "of": int(close[1]), "share": share(close)},
+            "early_open": {"frames": int(open_[0]), "of": int(open_[1]), "share": share(open_)}}
+
+
+def plot_episode(ep: OfflineEpisode, path: str | Path, frame_hz: float = 24.0) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.arange(ep.frames) / frame_hz
+    fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    ax[0].plot(t, 1e3 * ep.z_demo, label="demonstration")
+    ax[0].plot(t, 1e3 * ep.z_policy, label="policy, chunk row 0", alpha=0.8)
+    ax[0].set_ylabel("target z (mm)")
+    ax[0].legend(loc="best", fontsize=8)
+    ax[1].plot(t, 1e3 * ep.gripper_demo, label="demonstration")
+    ax[1].plot(t, 1e3 * ep.gripper_policy, label="policy, mean of the first rows", alpha=0.8)
+    ax[1].set_ylabel("gripper (mm)")
+    ax[1].legend(loc="best", fontsize=8)
+    ax[2].plot(t, ep.position_error_mm)
+    ax[2].set_ylabel("|row 0 - demo| (mm)")
+    ax[2].set_xlabel("time (s)")
+    fig.suptitle(f"episode {ep.index}: the policy on the recorded observations (open loop)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
