@@ -44,9 +44,10 @@ def test_vision_variant_takes_the_image_shape_from_the_data(store, tmp_path):
     assert _train(store, out, "--policy", "vision_force") == 0
     config = PolicyRunner.from_pretrained(out).config
     assert config.image_shape == (3, 32, 32)
-    assert not config.gripper_state  # auto: these demonstrations never move the gripper
-    assert _train(store, tmp_path / "grip", "--policy", "vision", "--gripper-state", "on") == 0
-    assert PolicyRunner.from_pretrained(tmp_path / "grip").config.gripper_state
+    assert not config.gripper_state and config.ee_frame  # auto: these demonstrations never move the gripper
+    assert _train(store, tmp_path / "grip", "--policy", "vision", "--grasping", "on") == 0
+    config = PolicyRunner.from_pretrained(tmp_path / "grip").config
+    assert config.gripper_state and not config.ee_frame
 
 
 def test_bad_input_gives_an_error_not_a_traceback(tmp_path, capsys):

@@ -40,9 +40,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--imu-tilt-mix", type=float,
                    help="cross-axis tilt augmentation R in [0, 1), into the axis each sample's touch does "
                         "not turn (trantac.training.tilt_mix; the presets: 0.5; 0 turns it off)")
-    p.add_argument("--gripper-state", choices=("auto", "on", "off"), default="auto",
-                   help="condition on the measured gripper opening (auto: where the demonstrations open or "
-                        "close the gripper, as Experiment 1's grasps do)")
+    p.add_argument("--grasping", choices=("auto", "on", "off"), default="auto",
+                   help="the conditioning for demonstrations that grasp (absolute height, the gripper's "
+                        "opening: trantac.policy.config.GRASPING_CHANGES); auto: where the demonstrations "
+                        "open or close the gripper, as Experiment 1's do")
     p.add_argument("--vision-pretrained", help="torchvision resnet18 weights (.safetensors) for --preset paper")
     p.add_argument("--distill", metavar="TEACHER_DIR",
                    help="distil a consistency student from this trained policy directory (--policy, --preset "
@@ -79,13 +80,13 @@ def run(args: argparse.Namespace) -> int:
         probe = make_config(args.policy, args.preset, **overrides)
         episodes = [int(e) for e in args.episodes.split(",")] if args.episodes else None
         ds = WindowDataset.for_policy(args.dataset, probe, episodes=episodes, images=probe.uses_vision)
-        overrides["gripper_state"] = {"on": True, "off": False}.get(args.gripper_state, ds.gripper_moves)
+        grasping = {"on": True, "off": False}.get(args.grasping, ds.gripper_moves)
         if probe.uses_vision:
             if not ds.has_images:
                 print(f"error: {args.dataset} has no images; variant {args.policy!r} needs them", file=sys.stderr)
                 return 2
             overrides["image_shape"] = tuple(ds[0][IMAGE_KEY].shape[1:])
-        pcfg = make_config(args.policy, args.preset, **overrides)
+        pcfg = make_config(args.policy, args.preset, grasping=grasping, **overrides)
         tset = preset_settings(args.preset, pcfg)
         tcfg = _train_config(args, tset)
         trainer = Trainer(pcfg, tcfg, ds, args.out, device=local_device(args.device), resume=not args.no_resume)

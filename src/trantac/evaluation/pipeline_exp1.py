@@ -84,10 +84,8 @@ def train_stage(data: Path, out: Path, variant: str, cfg: Exp1DemoConfig, progre
     from trantac.policy.config import make_config
     from trantac.training import TrainConfig, Trainer, preset_settings
 
-    pcfg = make_config(variant, "cpu", **cfg.policy_overrides)
+    pcfg = make_config(variant, "cpu", grasping=True, **cfg.policy_overrides)
     ds = WindowDataset.for_policy(data, pcfg, images=pcfg.uses_vision)
-    if "gripper_state" not in cfg.policy_overrides:  # the demonstrations grasp: observe the opening
-        pcfg = pcfg.replace(gripper_state=ds.gripper_moves)
     tset = preset_settings("cpu", pcfg)
     if cfg.train_steps is not None:
         tset["steps"] = cfg.train_steps

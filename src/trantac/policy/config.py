@@ -98,12 +98,8 @@ class PolicyConfig:
     # motion along the approach axis (descending or stopped by the board) stays visible.
     lateral_history: bool = False
     # Condition on the measured gripper opening (m) of each observation step too. Off for
-    # Experiment 2, whose demonstrations hold the object throughout (the opening is
-    # constant). Where the demonstrations grasp (Experiment 1: 1.5 s of open approach,
-    # then ~20 s holding), the opening is what tells the phases apart: without it a still
-    # hand with open fingers is the moment before closing in every demonstration, the
-    # policy sampled the closing mode on a third of its calls during the approach (on the
-    # training episodes themselves), and in closed loop it closed 20-35 mm above the part.
+    # Experiment 2, whose demonstrations hold the object throughout; on where they grasp
+    # (GRASPING_CHANGES).
     gripper_state: bool = False
     image_shape: tuple[int, int, int] = (3, 96, 96)  # (C, H, W)
     # IMU encoder: a per-sample (or per-patch) linear map to imu_dim, then a transformer
@@ -301,13 +297,26 @@ PAPER_CHANGES: dict[str, Any] = dict(
 )
 _PRESET_CHANGES = {"cpu": {}, "paper": PAPER_CHANGES}
 
+# Where the demonstrations pick the object up from a table fixed in the robot's base frame
+# (Experiment 1: 1-2 s of open approach, then ~20 s holding), the phases differ in what
+# the Experiment 2 conditioning hides: the hand's height above the table and the gripper.
+# In the gripper frame the conditioning holds the motion alone, and the approach stops
+# twice, over the part and at it: the usb vision policy read "slowing, open" as "close"
+# and sampled a close on 15 % of the approach frames of its own training episodes
+# (`trantac eval offline`), 2.6 % with the world frame's absolute height, and in closed
+# loop it closed 20-35 mm above the part. The start yaw is within +-0.1 rad of the
+# part's and the board's, so the world frame costs the search little.
+GRASPING_CHANGES: dict[str, Any] = dict(ee_frame=False, gripper_state=True)
 
-def make_config(variant: str, preset: str = "cpu", **overrides: Any) -> PolicyConfig:
-    """A preset's config for one variant, with any field overridden."""
+
+def make_config(variant: str, preset: str = "cpu", grasping: bool = False, **overrides: Any) -> PolicyConfig:
+    """A preset's config for one variant (with GRASPING_CHANGES for demonstrations that
+    grasp), with any field overridden."""
     if preset not in PRESETS:
         raise ValueError(f"preset must be one of {PRESETS}, got {preset!r}")
-    return PolicyConfig(variant=variant, preset=preset, **{**_PRESET_CHANGES[preset], **overrides})
+    changes = {**_PRESET_CHANGES[preset], **(GRASPING_CHANGES if grasping else {}), **overrides}
+    return PolicyConfig(variant=variant, preset=preset, **changes)
 
 
-__all__ = ["PolicyConfig", "make_config", "VARIANTS", "PRESETS", "SAMPLERS", "IMU_KEYS",
+__all__ = ["PolicyConfig", "make_config", "GRASPING_CHANGES", "VARIANTS", "PRESETS", "SAMPLERS", "IMU_KEYS",
            "IMAGE_KEY", "POSE_KEY", "WRENCH_KEY", "GRIPPER_KEY", "ACTION_KEY"]
