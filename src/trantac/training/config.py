@@ -69,6 +69,11 @@ class TrainConfig:
     # (PolicyConfig.imu_tare). 0.5 in the presets: unseen objects 67.9 and 58.9 % on two
     # training seeds against 61.9 and 50.0 % without, the trained prism 24/24 either way.
     imu_tilt_mix: float = 0.5
+    # Wrist-camera augmentation (trantac.training.image_aug), for the camera variants: a
+    # random shift of up to this many pixels (of 96) and brightness, contrast and
+    # saturation factors in [1 - image_jitter, 1 + image_jitter]; 0: off.
+    image_shift: int = 4
+    image_jitter: float = 0.2
 
     def __post_init__(self) -> None:
         self.betas = tuple(float(b) for b in self.betas)
@@ -80,6 +85,9 @@ class TrainConfig:
             raise ValueError(f"imu_gain_range must be 0 < low <= high, got {self.imu_gain_range}")
         if not 0.0 <= self.imu_tilt_mix < 1.0:
             raise ValueError(f"imu_tilt_mix must be in [0, 1) (at 1 x and y touches look alike), got {self.imu_tilt_mix}")
+        if self.image_shift < 0 or not 0.0 <= self.image_jitter < 1.0:
+            raise ValueError(f"need image_shift >= 0 and image_jitter in [0, 1), got {self.image_shift}, "
+                             f"{self.image_jitter}")
         if self.symmetry not in SYMMETRIES:
             raise ValueError(f"symmetry must be one of {sorted(SYMMETRIES)}, got {self.symmetry!r}")
         for name in ("steps", "batch_size", "checkpoint_every", "keep_checkpoints", "log_every", "num_threads"):

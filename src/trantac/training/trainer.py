@@ -19,7 +19,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from trantac.policy.config import ACTION_KEY, IMU_KEYS, POSE_KEY, PolicyConfig
+from trantac.policy.config import ACTION_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, PolicyConfig
 from trantac.policy.model import DiffusionPolicy, count_parameters
 from trantac.policy.policy_dir import save_pretrained
 from trantac.provenance import provenance
@@ -28,6 +28,7 @@ from trantac.training.resume_state import latest_checkpoint, load_checkpoint, op
 from trantac.training.config import SYMMETRIES, TrainConfig
 from trantac.training.data import StepSampler, TensorCache, WindowDatasetLike
 from trantac.training.ema import EMA
+from trantac.training.image_aug import augment_images, draw_augmentation
 from trantac.training.symmetry import mirror_batch, mirrorable
 from trantac.training.tilt_mix import mix_tilt_axes, touch_axis_mask
 
@@ -176,6 +177,7 @@ class Trainer:
         batch = {k: v.to(self.device) for k, v in self.cache.batch(idx[sl]).items()}
         batch = self._mirror(batch, step, len(idx), sl)
         self._augment_imu(batch, step, len(idx), sl)
+        self._augment_images(batch, step, len(idx), sl)
         return batch, noise[sl].to(self.device), timesteps[sl].to(self.device)
 
     def _mirror(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> dict[str, torch.Tensor]:
@@ -217,6 +219,15 @@ class Trainer:
             bias = (torch.randn(n, 6, generator=g) * scale)[sl]
             x = batch[key]
             batch[key] = x + bias.to(x.device, x.dtype)[:, None, None, :]  # (B, To, W, 6)
+
+    def _augment_images(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> None:
+        """Shift and colour-jitter each sample's camera frames (TrainConfig.image_shift,
+        image_jitter), drawn for the global batch from (seed, step) as the IMU's are."""
+        if IMAGE_KEY not in batch or not (self.tcfg.image_shift or self.tcfg.image_jitter):
+            return
+        g = torch.Generator().manual_seed(self.tcfg.seed * 49_979_687 + step + 1)
+        offsets, factors = draw_augmentation(n, self.tcfg.image_shift, self.tcfg.image_jitter, g)
+        batch[IMAGE_KEY] = augment_images(batch[IMAGE_KEY], self.tcfg.image_shift, offsets[sl], factors[sl])
 
     def train_step(self) -> float:
         step = self.step
