@@ -61,6 +61,8 @@ def test_a_closed_hand_closes_early_on_every_open_frame_and_an_open_one_opens_wh
     assert closed["early_close"] == {"frames": 2 * (CLOSE_AT - lead), "of": 2 * (CLOSE_AT - lead), "share": 1.0}
     assert closed["early_open"]["frames"] == 0 and closed["early_open"]["of"] > 0
     assert closed["position_error_mm"]["median"] == pytest.approx(0.0, abs=1e-3)
+    # the stand-in holds one step ahead for the whole chunk, the demonstration goes on down
+    assert closed["chunk_end_error_mm"]["median"] == pytest.approx(15.0, abs=1e-3)
     opened = summarize(replay_episodes(FixedGripper(OPEN), ds, lead=lead))
     assert opened["early_close"]["frames"] == 0 and opened["early_open"]["share"] == 1.0
     with pytest.raises(ValueError, match="lead"):

@@ -8,6 +8,8 @@ learned the demonstrations at all before a closed-loop evaluation is spent on it
 
 What it reports, per episode and over all of them:
 - `position_error_mm`: the chunk's first target against the demonstration's (median, p90);
+- `chunk_end_error_mm`: its last target (Ta frames ahead, 2/3 s at the cpu preset) against
+  where the demonstration was sent then: whether it plans the way the demonstration went;
 - `early_close`: the share of frames more than `lead` frames before the demonstration
   closes the gripper on which the policy's chunk would close it (the mean commanded
   opening of its first `lead` rows below half the demonstration's open width: what
@@ -28,6 +30,7 @@ class OfflineEpisode:
     index: int
     frames: int
     position_error_mm: np.ndarray  # (T,) chunk row 0 against the demonstrated target
+    chunk_end_error_mm: np.ndarray  # (T,) the chunk's last row against the demonstrated target then
     gripper_demo: np.ndarray  # (T,) m, the demonstrated command
     gripper_policy: np.ndarray  # (T,) m, the mean of the chunk's first `lead` rows
     z_demo: np.ndarray  # (T,) m
@@ -61,18 +64,20 @@ def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> l
     out = []
     for lo, hi in tqdm(dataset.episode_ranges(), desc="offline", unit="ep", disable=not progress):
         runner.reset()
-        err, gd, gp, zd, zp = [], [], [], [], []
+        err, end, gd, gp, zd, zp = [], [], [], [], [], []
         for i in range(lo, hi):
             s = dataset[i]
             runner.observe({k: s[k][-1] for k in runner.keys})
             chunk = runner.predict_chunk()
             err.append(1e3 * float(np.linalg.norm(chunk[0, :3] - s["action"][0, :3])))
+            end.append(1e3 * float(np.linalg.norm(chunk[-1, :3] - s["action"][-1, :3])))
             gd.append(float(s["action"][0, 9]))
             gp.append(float(chunk[:lead, 9].mean()))
             zd.append(float(s["action"][0, 2]))
             zp.append(float(chunk[0, 2]))
         gd_a, gp_a = np.array(gd), np.array(gp)
-        out.append(OfflineEpisode(int(dataset[lo]["episode_index"]), hi - lo, np.array(err), gd_a, gp_a,
+        out.append(OfflineEpisode(int(dataset[lo]["episode_index"]), hi - lo, np.array(err), np.array(end),
+                                  gd_a, gp_a,
                                   np.array(zd), np.array(zp), _early(gp_a, gd_a, lead, True),
                                   _early(gp_a, gd_a, lead, False)))
     return out
@@ -80,12 +85,15 @@ def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> l
 
 def summarize(episodes: list[OfflineEpisode]) -> dict:
     err = np.concatenate([e.position_error_mm for e in episodes])
+    end = np.concatenate([e.chunk_end_error_mm for e in episodes])
     close = np.sum([e.early_close for e in episodes], axis=0)
     open_ = np.sum([e.early_open for e in episodes], axis=0)
     share = lambda k: None if k[1] == 0 else round(float(k[0] / k[1]), 4)  # noqa: E731
     return {"episodes": len(episodes), "frames": int(len(err)),
             "position_error_mm": {"median": round(float(np.median(err)), 3),
                                   "p90": round(float(np.percentile(err, 90)), 3)},
+            "chunk_end_error_mm": {"median": round(float(np.median(end)), 3),
+                                   "p90": round(float(np.percentile(end, 90)), 3)},
             "early_close": {"frames": int(close[0]), "of": int(close[1]), "share": share(close)},
             "early_open": {"frames": int(open_[0]), "of": int(open_[1]), "share": share(open_)}}
 
@@ -106,8 +114,10 @@ def plot_episode(ep: OfflineEpisode, path: str | Path, frame_hz: float = 24.0) -
     ax[1].plot(t, 1e3 * ep.gripper_policy, label="policy, mean of the first rows", alpha=0.8)
     ax[1].set_ylabel("gripper (mm)")
     ax[1].legend(loc="best", fontsize=8)
-    ax[2].plot(t, ep.position_error_mm)
-    ax[2].set_ylabel("|row 0 - demo| (mm)")
+    ax[2].plot(t, ep.position_error_mm, label="chunk row 0")
+    ax[2].plot(t, ep.chunk_end_error_mm, label="chunk end", alpha=0.7)
+    ax[2].set_ylabel("|policy - demo| (mm)")
+    ax[2].legend(loc="best", fontsize=8)
     ax[2].set_xlabel("time (s)")
     fig.suptitle(f"episode {ep.index}: the policy on the recorded observations (open loop)")
     fig.tight_layout()
