@@ -71,9 +71,12 @@ class TrainConfig:
     imu_tilt_mix: float = 0.5
     # Wrist-camera augmentation (trantac.training.image_aug), for the camera variants: a
     # random shift of up to this many pixels (of 96) and brightness, contrast and
-    # saturation factors in [1 - image_jitter, 1 + image_jitter]; 0: off.
-    image_shift: int = 4
-    image_jitter: float = 0.2
+    # saturation factors in [1 - image_jitter, 1 + image_jitter]; 0: off, as in the
+    # presets. At 4 px and 0.2 the usb vision policy's planned reach on held-out scenes
+    # agreed in direction with the demonstration's (cosine > 0.7) on 28 % of the reach
+    # frames, against 48 % without, after the cpu preset's 6000 steps.
+    image_shift: int = 0
+    image_jitter: float = 0.0
 
     def __post_init__(self) -> None:
         self.betas = tuple(float(b) for b in self.betas)
