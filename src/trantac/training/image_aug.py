@@ -2,12 +2,12 @@
 
 Forty demonstrations are forty scenes, each with its own seeded colours of board, part,
 table and light, which a network can learn to tell the episodes by instead of reading
-where the part is. Trained without augmentation, the usb vision policy's reach on
-held-out scenes went sideways at random (its chunk 10-20 mm off the demonstrated
-direction) and in closed loop it never grasped. A random shift of the whole image (pad by replicating the border,
+where the part is. A random shift of the whole image (pad by replicating the border,
 crop back: Diffusion Policy's random crop, DrQ's shift) and a random brightness,
 contrast and saturation per sample make the colours and the exact pixel place useless as
 a key, while the part's place relative to the fingers, which the camera also sees, stays.
+At the cpu preset's 6000 steps on 40 usb demonstrations it did not help (its
+TrainConfig comment has the figures); it is off in the presets.
 The same draw applies to every observation step of a sample, so the motion between its
 frames is kept.
 """
