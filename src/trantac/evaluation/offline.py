@@ -28,7 +28,6 @@ import numpy as np
 @dataclass(frozen=True)
 class OfflineEpisode:
     index: int
-    frames: int
     position_error_mm: np.ndarray  # (T,) chunk row 0 against the demonstrated target
     chunk_end_error_mm: np.ndarray  # (T,) the chunk's last row against the demonstrated target then
     gripper_demo: np.ndarray  # (T,) m, the demonstrated command
@@ -37,6 +36,10 @@ class OfflineEpisode:
     z_policy: np.ndarray  # (T,) m, chunk row 0
     early_close: tuple[int, int]  # (frames closing early, frames eligible)
     early_open: tuple[int, int]
+
+    @property
+    def frames(self) -> int:
+        return len(self.position_error_mm)
 
 
 def _early(commanded: np.ndarray, demo: np.ndarray, lead: int, closing: bool) -> tuple[int, int]:
@@ -49,7 +52,7 @@ def _early(commanded: np.ndarray, demo: np.ndarray, lead: int, closing: bool) ->
     half = 0.5 * (open_w + float(demo.min()))
     is_open = demo > half
     n = len(demo)
-    steady = np.array([bool(np.all(is_open[k:k + lead + 1] == (closing))) for k in range(n - lead)]
+    steady = np.array([bool(np.all(is_open[k:k + lead + 1] == closing)) for k in range(n - lead)]
                       + [False] * min(lead, n))
     wrong = (commanded < half) if closing else (commanded > half)
     return int(np.sum(steady & wrong)), int(np.sum(steady))
@@ -65,8 +68,10 @@ def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> l
     for lo, hi in tqdm(dataset.episode_ranges(), desc="offline", unit="ep", disable=not progress):
         runner.reset()
         err, end, gd, gp, zd, zp = [], [], [], [], [], []
+        index = None
         for i in range(lo, hi):
             s = dataset[i]
+            index = int(s["episode_index"]) if index is None else index
             runner.observe({k: s[k][-1] for k in runner.keys})
             chunk = runner.predict_chunk()
             err.append(1e3 * float(np.linalg.norm(chunk[0, :3] - s["action"][0, :3])))
@@ -76,10 +81,8 @@ def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> l
             zd.append(float(s["action"][0, 2]))
             zp.append(float(chunk[0, 2]))
         gd_a, gp_a = np.array(gd), np.array(gp)
-        out.append(OfflineEpisode(int(dataset[lo]["episode_index"]), hi - lo, np.array(err), np.array(end),
-                                  gd_a, gp_a,
-                                  np.array(zd), np.array(zp), _early(gp_a, gd_a, lead, True),
-                                  _early(gp_a, gd_a, lead, False)))
+        out.append(OfflineEpisode(index, np.array(err), np.array(end), gd_a, gp_a, np.array(zd), np.array(zp),
+                                  _early(gp_a, gd_a, lead, True), _early(gp_a, gd_a, lead, False)))
     return out
 
 
