@@ -40,6 +40,20 @@ def test_cli_seed_base_gives_a_held_out_set_of_rollouts():
         build_config(parser.parse_args(["eval", "exp2", "--policy", "p", "--seed-base", "12"]))
 
 
+def test_cli_policy_hz_sets_the_call_period():
+    import argparse
+
+    from trantac.cli.eval import build_config, register
+
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = ["eval", "exp2", "--policy", "p"]
+    assert build_config(parser.parse_args(args)).loop.policy_every == 2
+    assert build_config(parser.parse_args([*args, "--policy-hz", "24"])).loop.policy_every == 1
+    with pytest.raises(ValueError, match="whole number"):
+        build_config(parser.parse_args([*args, "--policy-hz", "10"]))
+
+
 SMALL = dict(objects=("prism40", "usb"), deltas_mm=(1.0, 3.0), rollouts_per_cell=1, max_duration_s=3.0)
 
 

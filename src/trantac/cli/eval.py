@@ -43,6 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--no-ensemble", action="store_true", help="execute the newest chunk only")
     e.add_argument("--interpolation", choices=["linear", "hold"], default="linear")
     e.add_argument("--inference-steps", type=int, help="diffusion sampler steps (default: the policy's)")
+    e.add_argument("--policy-hz", type=float, default=12.0, help="policy calls per second: 12 (the paper's, "
+                   "every second frame; default) or 24 (every frame)")
     e.add_argument("--no-tilt-guard", action="store_true", help="run without the tilt guard (runtime/tilt.py), "
                    "to measure what it adds")
     e.add_argument("--tilt-dead-band", type=float, help="tilt guard dead band, rad (default 0.035)")
@@ -71,7 +73,7 @@ def build_config(args):
     ens = EnsembleConfig(enabled=not args.no_ensemble, **({} if args.ensemble_m is None else {"m": args.ensemble_m}))
     band = {} if args.tilt_dead_band is None else {"dead_band_rad": args.tilt_dead_band}
     guard = TiltGuardConfig(enabled=not args.no_tilt_guard, **band)
-    loop = LoopConfig(latency=latency, ensemble=ens, interpolation=args.interpolation, tilt_guard=guard,
+    loop = LoopConfig(latency=latency, policy_hz=args.policy_hz, ensemble=ens, interpolation=args.interpolation, tilt_guard=guard,
                       settle=SettleConfig.from_hold(args.settle_hold))
     objects = tuple(args.objects.split(",")) if args.objects else OBJECTS
     deltas = tuple(float(d) for d in args.deltas.split(","))
