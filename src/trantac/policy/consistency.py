@@ -72,10 +72,16 @@ def ddim_step(x: torch.Tensor, eps: torch.Tensor, t: torch.Tensor, t_prev: torch
 @torch.no_grad()
 def consistency_sample(unet, cond: torch.Tensor, shape: tuple[int, int, int], timesteps: np.ndarray,
                        alphas_cumprod: torch.Tensor, clip: bool,
-                       generator: torch.Generator | None = None) -> torch.Tensor:
+                       generator: torch.Generator | None = None,
+                       noise: torch.Tensor | None = None) -> torch.Tensor:
     """Multistep consistency sampling: noise at timesteps[0] -> chunk; each further
-    timestep re-noises the chunk to it and maps it to a chunk again. -> (B, Ta, A)."""
-    x = torch.randn(shape, generator=generator, device=cond.device, dtype=cond.dtype)
+    timestep re-noises the chunk to it and maps it to a chunk again. -> (B, Ta, A).
+    noise: (len(timesteps), *shape), the draws to use (a traced sampler takes them as an
+    input); by default drawn from `generator` in one call, which gives the same numbers
+    as one draw per step."""
+    if noise is None:
+        noise = torch.randn((len(timesteps), *shape), generator=generator, device=cond.device, dtype=cond.dtype)
+    x = noise[0]
     x0 = x
     for i, t in enumerate(timesteps):
         tt = torch.full((shape[0],), int(t), dtype=torch.long, device=cond.device)
@@ -84,6 +90,5 @@ def consistency_sample(unet, cond: torch.Tensor, shape: tuple[int, int, int], ti
             x0 = x0.clamp(-1.0, 1.0)
         if i + 1 < len(timesteps):
             a = _at(alphas_cumprod, torch.full_like(tt, int(timesteps[i + 1])), x0)
-            z = torch.randn(shape, generator=generator, device=cond.device, dtype=cond.dtype)
-            x = a.sqrt() * x0 + (1 - a).sqrt() * z
+            x = a.sqrt() * x0 + (1 - a).sqrt() * noise[i + 1]
     return x0

@@ -15,7 +15,6 @@ the pose directly; `proprio` conditions on the poses alone.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping
 
 import numpy as np
@@ -89,38 +88,79 @@ class DiffusionPolicy(nn.Module):
         self.noise_scheduler = DDPMScheduler(**sched)
         self.samplers = {"ddpm": DDPMScheduler(**sched),
                          "ddim": DDIMScheduler(**sched, set_alpha_to_one=True, steps_offset=0)}
-        # A TorchScript trace of the U-Net for one batch size (see enable_fast_inference);
-        # kept in a plain dict so it is neither a submodule nor in the state dict.
-        self._fast: dict[int, torch.jit.ScriptModule] = {}
+        # TorchScript traces per batch size (see enable_fast_inference), kept in a plain
+        # dict so that they are neither submodules nor in the state dict.
+        self._fast: dict[int, dict[str, torch.jit.ScriptModule]] = {}
+        self._fast_unet: dict[int, nn.Module] = {}
 
-    def enable_fast_inference(self, batch_size: int = 1) -> None:
-        """Trace the U-Net for `batch_size`: on CPU a chunk of small convolutions is bound
-        by Python dispatch, and the trace roughly halves each denoising step. The trace
-        shares the module's parameters; call again after loading other weights."""
+    def enable_fast_inference(self, batch_size: int = 1, precision: str = "float32") -> None:
+        """Trace the per-frame encoders, the fusion and the U-Net for `batch_size`
+        (trantac.policy.fast): on CPU the cpu preset's chunk is bound by Python dispatch,
+        and the traces cut it by about half with the same numbers. precision="bfloat16"
+        traces bfloat16 copies of the U-Net and the camera encoder instead (the paper
+        preset's chunk is bound by reading its weights). The traces share the float32
+        module's parameters; call again after loading other weights."""
+        from trantac.policy import fast
+
+        if precision not in fast.PRECISIONS:
+            raise ValueError(f"precision must be one of {fast.PRECISIONS}, got {precision!r}")
         cfg = self.config
         p = next(self.unet.parameters())
-        x = torch.zeros(batch_size, cfg.action_horizon, cfg.action_dim, device=p.device)
-        k = torch.zeros(batch_size, dtype=torch.long, device=p.device)
-        cond = torch.zeros(batch_size, self.global_cond_dim, device=p.device)
-        with torch.no_grad(), warnings.catch_warnings():
-            # GroupNorm's batch-size check warns under tracing; the batch size is fixed here.
-            warnings.simplefilter("ignore", torch.jit.TracerWarning)
-            # torch.jit is deprecated in favour of torch.compile, whose CPU compile takes far
-            # longer than an episode; should tracing ever go away, inference stays eager.
-            warnings.simplefilter("ignore", DeprecationWarning)
-            try:
-                self._fast[batch_size] = torch.jit.trace(self.unet, (x, k, cond), check_trace=False)
-            except Exception as exc:  # pragma: no cover - depends on the torch build
-                warnings.warn(f"U-Net tracing failed ({exc}); inference runs eagerly", RuntimeWarning)
+        b, dev = batch_size, p.device
+        low = torch.bfloat16 if precision == "bfloat16" else None
+        unet = fast.lowered_unet(self.unet, low) if low else self.unet
+        x = torch.zeros(b, cfg.action_horizon, cfg.action_dim, device=dev)
+        k = torch.zeros(b, dtype=torch.long, device=dev)
+        cond = torch.zeros(b, self.global_cond_dim, device=dev)
+        traces = {"unet": fast.trace(unet, (x, k, cond))}
+        frame = {key: torch.zeros(b, 1, *shape, device=dev) for key, shape in self.frame_shapes().items()}
+        parts: list[torch.Tensor] = []
+        if frame:
+            vision = fast.lowered_vision(self.vision, low) if (low and cfg.uses_vision) else None
+            traces["frames"] = fast.trace(fast.FrameEncoder(self, vision), (frame,))
+            with torch.no_grad():
+                parts = [z.repeat(1, cfg.obs_horizon, 1, 1) for z in self.frame_features(frame, steps=1)]
+        state = {POSE_KEY: torch.zeros(b, cfg.obs_horizon, cfg.pose_dim, device=dev)}
+        state[POSE_KEY][..., 3] = state[POSE_KEY][..., 7] = 1.0  # a valid rotation (identity)
+        if cfg.gripper_state:
+            state[GRIPPER_KEY] = torch.zeros(b, cfg.obs_horizon, 1, device=dev)
+        traces["condition"] = fast.trace(fast.Conditioner(self), (state, *parts))
+        self._fast[b] = {name: t for name, t in traces.items() if t is not None}
+        self._fast_unet[b] = unet  # what a student's sampler traces are built around
+
+    def frame_shapes(self) -> dict[str, tuple[int, ...]]:
+        """The per-frame observations the encoders read (frame_features), key -> shape."""
+        cfg = self.config
+        shapes: dict[str, tuple[int, ...]] = {}
+        if cfg.uses_vision:
+            shapes[IMAGE_KEY] = tuple(cfg.image_shape)
+        if cfg.uses_imu:
+            shapes.update({key: (cfg.imu_window, cfg.imu_channels) for key in IMU_KEYS})
+        if cfg.uses_force:
+            shapes[WRENCH_KEY] = (cfg.wrench_dim,)
+        return shapes
+
+    def fast_frame_features(self, obs: Batch) -> list[torch.Tensor]:
+        """frame_features of every frame in `obs` (B, S, ...), frame by frame through the
+        trace where one exists for this batch size (eagerly otherwise, and in training)."""
+        keys = self.frame_shapes()
+        b, s = obs[POSE_KEY].shape[:2] if POSE_KEY in obs else next(iter(obs.values())).shape[:2]
+        fn = None if self.training else self._fast.get(b, {}).get("frames")
+        if fn is None or not keys:
+            return self.frame_features(obs, steps=s)
+        for key, shape in keys.items():  # the trace does not check shapes
+            self._check(obs, key, shape, s)
+        per = [fn({key: obs[key][:, i:i + 1].float() for key in keys}) for i in range(s)]
+        return [torch.cat(z, dim=1) for z in zip(*per)]
 
     # ---------------------------------------------------------------- observations
-    def _check(self, obs: Batch, key: str, trailing: tuple[int, ...]) -> torch.Tensor:
+    def _check(self, obs: Batch, key: str, trailing: tuple[int, ...], steps: int | None = None) -> torch.Tensor:
         if key not in obs:
             raise KeyError(f"variant {self.config.variant!r} needs observation {key!r}")
         x = obs[key]
-        if x.ndim != 2 + len(trailing) or tuple(x.shape[1:]) != (self.config.obs_horizon, *trailing):
-            raise ValueError(f"{key} must be (B, {self.config.obs_horizon}, {', '.join(map(str, trailing))}), "
-                             f"got {tuple(x.shape)}")
+        s = steps or self.config.obs_horizon
+        if x.ndim != 2 + len(trailing) or tuple(x.shape[1:]) != (s, *trailing):
+            raise ValueError(f"{key} must be (B, {s}, {', '.join(map(str, trailing))}), got {tuple(x.shape)}")
         return x.float()
 
     def encode_obs(self, obs: Batch) -> torch.Tensor:
@@ -145,26 +185,40 @@ class DiffusionPolicy(nn.Module):
 
     def _encode(self, obs: Batch) -> tuple[torch.Tensor, torch.Tensor | None]:
         """-> (FiLM condition (B, G), IMU tokens (B, To, 2 tips, imu_dim) or None)."""
+        return self.condition(self.frame_features(obs), obs)
+
+    def frame_features(self, obs: Batch, steps: int | None = None,
+                       vision: nn.Module | None = None) -> list[torch.Tensor]:
+        """The per-frame encoders' outputs for `steps` frames (default To): one (B, S, k, D)
+        tensor per modality the variant reads, in fusion order (camera, both tips' IMU,
+        wrench). A frame's features depend on that frame alone, so a runner asked every
+        frame encodes only the newest one and keeps the rest (PolicyRunner). `vision`
+        replaces the camera encoder (its bfloat16 copy, trantac.policy.fast)."""
         cfg = self.config
-        pose = self.normalizer.normalize(POSE_KEY, self.to_model_pose(self._check(obs, POSE_KEY, (cfg.pose_dim,))))
-        b, to = pose.shape[:2]
-        parts: list[torch.Tensor] = []  # each (B, To, k, D) or (B, To, D)
-        imu_tok = None
+        s = steps or cfg.obs_horizon
+        parts: list[torch.Tensor] = []
         if cfg.uses_vision:
-            img = self._check(obs, IMAGE_KEY, cfg.image_shape)
-            parts.append(self.vision(img.flatten(0, 1)).view(b, to, 1, -1))
+            img = self._check(obs, IMAGE_KEY, cfg.image_shape, s)
+            parts.append((vision or self.vision)(img.flatten(0, 1)).view(img.shape[0], s, 1, -1))
         if cfg.uses_imu:
-            w = [self._check(obs, k, (cfg.imu_window, cfg.imu_channels)) for k in IMU_KEYS]
+            w = [self._check(obs, k, (cfg.imu_window, cfg.imu_channels), s) for k in IMU_KEYS]
             x = torch.stack([self.normalizer.normalize(k, v) for k, v in zip(IMU_KEYS, w)], dim=2)
             if cfg.imu_asinh:
                 x = torch.asinh(x)
             n = len(IMU_KEYS)
-            tip = torch.arange(n, device=x.device).repeat(b * to)
-            imu_tok = self.imu(x.flatten(0, 2), tip).view(b, to, n, -1)  # (B, To, tips, D)
-            parts.append(imu_tok)
+            tip = torch.arange(n, device=x.device).repeat(x.shape[0] * s)
+            parts.append(self.imu(x.flatten(0, 2), tip).view(x.shape[0], s, n, -1))  # (B, S, tips, D)
         if cfg.uses_force:
-            f = self.normalizer.normalize(WRENCH_KEY, self._check(obs, WRENCH_KEY, (cfg.wrench_dim,)))
-            parts.append(self.force(f).view(b, to, 1, -1))
+            f = self.normalizer.normalize(WRENCH_KEY, self._check(obs, WRENCH_KEY, (cfg.wrench_dim,), s))
+            parts.append(self.force(f).view(f.shape[0], s, 1, -1))
+        return parts
+
+    def condition(self, parts: list[torch.Tensor], obs: Batch) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The To frames' features (frame_features) and the proprioception of `obs` ->
+        (FiLM condition (B, G), IMU tokens (B, To, 2 tips, imu_dim) or None)."""
+        cfg = self.config
+        pose = self.normalizer.normalize(POSE_KEY, self.to_model_pose(self._check(obs, POSE_KEY, (cfg.pose_dim,))))
+        imu_tok = parts[int(cfg.uses_vision)] if cfg.uses_imu else None
         feats: list[torch.Tensor] = []
         if self.fused:
             mods = [_VISION] * cfg.uses_vision + [_IMU] * cfg.uses_imu + [_FORCE] * cfg.uses_force
@@ -206,44 +260,92 @@ class DiffusionPolicy(nn.Module):
         return self(batch, noise, timesteps)
 
     # ---------------------------------------------------------------- inference
+    def _sampling_condition(self, obs: Batch, features: list[torch.Tensor] | None) -> torch.Tensor:
+        """The U-Net's condition for sampling, through the traces where they exist.
+        features: the To frames' frame_features, when the caller kept them."""
+        cfg = self.config
+        fast = {} if self.training else self._fast.get(obs[POSE_KEY].shape[0], {})
+        if features is None:
+            features = self.fast_frame_features(obs) if self.frame_shapes() else []
+        fn = fast.get("condition")
+        if fn is None:
+            return self.condition(features, obs)[0]
+        state = {POSE_KEY: self._check(obs, POSE_KEY, (cfg.pose_dim,))}  # the trace does not check shapes
+        if cfg.gripper_state:
+            state[GRIPPER_KEY] = self._check(obs, GRIPPER_KEY, (1,))
+        return fn(state, *features)
+
+    def _sampling_unet(self, batch_size: int):
+        return self.unet if self.training else self._fast.get(batch_size, {}).get("unet", self.unet)
+
     @torch.no_grad()
     def generate_actions(self, obs: Batch, sampler: str | None = None,
                          num_inference_steps: int | None = None,
-                         generator: torch.Generator | None = None) -> torch.Tensor:
-        """Observations (B, To, ...) -> action chunk (B, Ta, A) in SI (unnormalised)."""
+                         generator: torch.Generator | None = None,
+                         features: list[torch.Tensor] | None = None) -> torch.Tensor:
+        """Observations (B, To, ...) -> action chunk (B, Ta, A) in SI (unnormalised).
+        features: the To frames' frame_features, when the caller kept them (the camera,
+        IMU and wrench entries of `obs` are then not read)."""
         cfg = self.config
         sampler = sampler or cfg.sampler
         if (sampler == "consistency") != cfg.is_student:
             raise ValueError(f"sampler {sampler!r} does not fit this policy: a distilled student samples with "
                              "'consistency' only, a diffusion policy with 'ddpm' or 'ddim'")
         if sampler == "consistency":
-            return self._consistency_actions(obs, num_inference_steps or cfg.num_inference_steps, generator)
+            return self._consistency_actions(obs, num_inference_steps or cfg.num_inference_steps, generator,
+                                             features)
         steps = num_inference_steps or (cfg.num_train_timesteps if sampler == "ddpm" else cfg.num_inference_steps)
         if sampler not in self.samplers:
             raise ValueError(f"sampler must be one of {sorted(self.samplers)}, got {sampler!r}")
         if not 1 <= steps <= cfg.num_train_timesteps:
             raise ValueError(f"num_inference_steps must be in [1, {cfg.num_train_timesteps}], got {steps}")
-        cond = self.encode_obs(obs)
+        cond = self._sampling_condition(obs, features)
         sch = self.samplers[sampler]
         sch.set_timesteps(steps)
         x = torch.randn((cond.shape[0], cfg.action_horizon, cfg.action_dim), generator=generator,
                         device=cond.device, dtype=cond.dtype)
-        unet = self.unet if self.training else self._fast.get(x.shape[0], self.unet)
+        unet = self._sampling_unet(x.shape[0])
         for t in sch.timesteps:
             eps = unet(x, t.expand(x.shape[0]).to(cond.device), cond)
             x = sch.step(eps, t, x, generator=generator).prev_sample
         return self.from_model_actions(self.normalizer.unnormalize(ACTION_KEY, x), obs[POSE_KEY])
 
-    def _consistency_actions(self, obs: Batch, steps: int, generator: torch.Generator | None) -> torch.Tensor:
+    def _consistency_actions(self, obs: Batch, steps: int, generator: torch.Generator | None,
+                             features: list[torch.Tensor] | None = None) -> torch.Tensor:
         """A student's chunk in `steps` consistency steps (trantac.policy.consistency)."""
         cfg = self.config
         timesteps = consistency.sampling_timesteps(cfg.num_train_timesteps, cfg.distill_solver_steps, steps)
-        cond = self.encode_obs(obs)
-        unet = self.unet if self.training else self._fast.get(cond.shape[0], self.unet)
-        x = consistency.consistency_sample(unet, cond, (cond.shape[0], cfg.action_horizon, cfg.action_dim),
-                                           timesteps, self.samplers["ddim"].alphas_cumprod, cfg.clip_sample,
+        cond = self._sampling_condition(obs, features)
+        b, alphas = cond.shape[0], self.samplers["ddim"].alphas_cumprod
+        shape = (b, cfg.action_horizon, cfg.action_dim)
+        sampler = None if self.training else self._student_sampler(b, timesteps)
+        if sampler is not None:
+            noise = torch.randn((len(timesteps), *shape), generator=generator, device=cond.device, dtype=cond.dtype)
+            return sampler(cond, noise, self._check(obs, POSE_KEY, (cfg.pose_dim,)))
+        x = consistency.consistency_sample(self._sampling_unet(b), cond, shape, timesteps, alphas, cfg.clip_sample,
                                            generator)
         return self.from_model_actions(self.normalizer.unnormalize(ACTION_KEY, x), obs[POSE_KEY])
+
+    def _student_sampler(self, batch_size: int, timesteps) -> torch.jit.ScriptModule | None:
+        """The traced StudentSampler for these timesteps, traced on first use where
+        enable_fast_inference ran for this batch size; None otherwise."""
+        from trantac.policy import fast
+
+        traces = self._fast.get(batch_size)
+        if traces is None:
+            return None
+        key = "consistency" + ",".join(str(int(t)) for t in timesteps)
+        if key not in traces:
+            cfg = self.config
+            p = next(self.unet.parameters())
+            module = fast.StudentSampler(self, self._fast_unet[batch_size], timesteps,
+                                         self.samplers["ddim"].alphas_cumprod, cfg.clip_sample)
+            noise = torch.zeros(len(timesteps), batch_size, cfg.action_horizon, cfg.action_dim, device=p.device)
+            cond = torch.zeros(batch_size, self.global_cond_dim, device=p.device)
+            pose = torch.zeros(batch_size, cfg.obs_horizon, cfg.pose_dim, device=p.device)
+            pose[..., 3] = pose[..., 7] = 1.0
+            traces[key] = fast.trace(module, (cond, noise, pose))
+        return traces[key]
 
     # ---------------------------------------------------------------- action frame
     def to_model_actions(self, action: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:

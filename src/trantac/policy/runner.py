@@ -29,8 +29,11 @@ class PolicyRunner:
 
     def __init__(self, policy: DiffusionPolicy, sampler: str | None = None,
                  num_inference_steps: int | None = None, seed: int | None = 0,
-                 device: str | torch.device = "cpu", fast: bool = True) -> None:
-        """fast: trace the U-Net for batch 1 (same numbers, about half the latency on CPU).
+                 device: str | torch.device = "cpu", fast: bool = True,
+                 precision: str = "float32") -> None:
+        """fast: trace the encoders, the fusion and the U-Net for batch 1 (the same numbers
+        to float32 rounding, about half the latency on CPU); precision "bfloat16" traces
+        bfloat16 copies of the U-Net and camera encoder (trantac.policy.fast).
         The sampler's generator is seeded at every reset(), so a rollout is reproducible;
         within one, every chunk starts from fresh noise. (Starting each from the same
         seeded noise makes consecutive chunks agree, but wherever the data are ambiguous
@@ -38,7 +41,9 @@ class PolicyRunner:
         rollout. Fresh noise lets the ensembling average such leanings out.)"""
         self.policy = policy.to(device).eval()
         if fast:
-            self.policy.enable_fast_inference(1)
+            self.policy.enable_fast_inference(1, precision)
+        elif precision != "float32":
+            raise ValueError("precision other than float32 needs fast=True (it is a traced copy)")
         self.config: PolicyConfig = policy.config
         self.sampler = sampler or self.config.sampler
         self.num_inference_steps = num_inference_steps
@@ -47,20 +52,25 @@ class PolicyRunner:
         self.generator = torch.Generator(device=self.device)
         self.keys = self.config.observation_keys
         self._queues: dict[str, deque[torch.Tensor]] = {}
+        self.frame_keys = tuple(policy.frame_shapes())
         self.reset()
 
     @classmethod
     def from_pretrained(cls, directory: str | Path, sampler: str | None = None,
                         num_inference_steps: int | None = None, seed: int | None = 0,
                         device: str | torch.device = "cpu", use_ema: bool = True,
-                        fast: bool = True) -> PolicyRunner:
+                        fast: bool = True, precision: str = "float32") -> PolicyRunner:
         policy = load_pretrained(directory, use_ema=use_ema, device=device)
-        return cls(policy, sampler, num_inference_steps, seed, device, fast)
+        return cls(policy, sampler, num_inference_steps, seed, device, fast, precision)
 
     def reset(self) -> None:
         """Forget the observation history (call at every episode start); reseed sampling
         so that a given seed gives the same rollout."""
         self._queues = {k: deque(maxlen=self.config.obs_horizon) for k in self.keys}
+        # Per observed frame, a holder of its encoder features (DiffusionPolicy.frame_features),
+        # filled at the first call that needs them: a policy asked every frame encodes only
+        # the newest frame. The first observation's copies share one holder.
+        self._frames: deque[list] = deque(maxlen=self.config.obs_horizon)
         self._tare: dict[str, torch.Tensor] = {}  # PolicyConfig.imu_tare, set by the first observation
         if self.seed is None:
             self.generator.seed()
@@ -84,6 +94,11 @@ class PolicyRunner:
                 q.extend([x] * self.config.obs_horizon)
             else:
                 q.append(x)
+        holder: list = [None]
+        if not self._frames:
+            self._frames.extend([holder] * self.config.obs_horizon)
+        else:
+            self._frames.append(holder)
 
     @property
     def ready(self) -> bool:
@@ -95,10 +110,23 @@ class PolicyRunner:
             raise RuntimeError("predict_chunk() before any observe(): call observe(obs) first")
         return {k: torch.stack(list(q))[None] for k, q in self._queues.items()}
 
+    def frame_features(self) -> list[torch.Tensor] | None:
+        """The To observed frames' encoder features, (1, To, k, D) per modality, encoding
+        only the frames no earlier call encoded; None for a variant without frame inputs."""
+        if not self.frame_keys:
+            return None
+        if not self.ready:
+            raise RuntimeError("predict_chunk() before any observe(): call observe(obs) first")
+        for i, holder in enumerate(self._frames):
+            if holder[0] is None:
+                frame = {k: self._queues[k][i][None, None] for k in self.frame_keys}
+                holder[0] = self.policy.fast_frame_features(frame)
+        return [torch.cat(z, dim=1) for z in zip(*(h[0] for h in self._frames))]
+
     def predict_chunk(self) -> np.ndarray:
         """(Ta, A) float32 absolute end-effector targets: pos (3) + rot6d (6) + gripper (1)."""
         with torch.inference_mode():
             act = self.policy.generate_actions(self.batch(), sampler=self.sampler,
                                                num_inference_steps=self.num_inference_steps,
-                                               generator=self.generator)
+                                               generator=self.generator, features=self.frame_features())
         return act[0].cpu().numpy().astype(np.float32)
