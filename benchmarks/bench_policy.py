@@ -5,13 +5,16 @@
 
 For each preset and variant: parameter count; training samples per second (forward,
 backward, AdamW step on a synthetic batch of the contract shapes); and the latency of one
-action chunk (batch 1, the last two observations, the runner's traced U-Net) with
+action chunk (batch 1, the last two observations, the runner's traced path) with
 DDPM-100, DDIM-16 and DDIM-8, and a consistency student's (trantac.training.distill) 1, 2
-and 4 steps. The student is the same network with the teacher's weights, not distilled:
-the benchmark times the network, whose cost per step does not depend on how well it was
-trained. Latencies are medians. A fixed reference workload (a
-256x256 float32 matmul) is timed in the same run so that figures taken on a shared
-machine can be compared as ratios.
+and 4 steps. Then the student's 1 step three more ways: "new frame" encodes only the
+newest of the two frames, as PolicyRunner does when the policy is asked every frame
+(24 Hz: the older frame's features are kept from the call before); "bf16" with the
+bfloat16 inference copy (trantac.policy.fast); and both. The student is the same network
+with the teacher's weights, not distilled: the benchmark times the network, whose cost
+per step does not depend on how well it was trained. Latencies are medians. A fixed
+reference workload (a 256x256 float32 matmul) is timed in the same run so that figures
+taken on a shared machine can be compared as ratios.
 """
 
 from __future__ import annotations
@@ -29,9 +32,14 @@ from trantac.policy.config import VARIANTS, make_config
 if TYPE_CHECKING:  # the model (and diffusers) load in bench(), so that --help stays quick
     from trantac.policy import DiffusionPolicy
 
-SAMPLERS = (("ddpm", 100), ("ddim", 16), ("ddim", 8))
-STUDENT_STEPS = (1, 2, 4)  # the consistency student's rows
-COLUMNS = (*SAMPLERS, *(("consistency", k) for k in STUDENT_STEPS))
+# (column key, header, sampler, steps, precision, only the newest frame encoded)
+COLUMNS = (("ddpm100", "DDPM-100", "ddpm", 100, "float32", False),
+           ("ddim16", "DDIM-16", "ddim", 16, "float32", False),
+           ("ddim8", "DDIM-8", "ddim", 8, "float32", False),
+           *((f"consistency{k}", f"student {k}", "consistency", k, "float32", False) for k in (1, 2, 4)),
+           ("consistency1_new_frame", "student 1, new frame", "consistency", 1, "float32", True),
+           ("consistency1_bf16", "student 1, bf16", "consistency", 1, "bfloat16", False),
+           ("consistency1_bf16_new_frame", "student 1, bf16, new frame", "consistency", 1, "bfloat16", True))
 
 
 def reference_ms(n: int = 200) -> float:
@@ -72,19 +80,31 @@ def train_rate(pol: DiffusionPolicy, batch_size: int, steps: int) -> float:
     return batch_size / statistics.median(times)
 
 
-def latency_ms(pol: DiffusionPolicy, sampler: str, steps: int, reps: int) -> tuple[float, float]:
+def latency_ms(pol: DiffusionPolicy, sampler: str, steps: int, reps: int,
+               new_frame_only: bool = False) -> tuple[float, float]:
     """-> (median wall ms, median CPU ms) per chunk. On a shared machine the process is
     descheduled part of the time; the CPU time (one thread) is what the chunk costs on
-    a core of its own."""
+    a core of its own. new_frame_only: the older frame's features are given, as the
+    runner keeps them when asked every frame; the newest frame is encoded in the chunk."""
     pol.eval()
     obs = {k: v for k, v in batch_for(pol.config, 1).items() if k != "action"}
     g = torch.Generator().manual_seed(0)
+    with torch.inference_mode():
+        older = pol.fast_frame_features({k: v[:, :1] for k, v in obs.items()}) if pol.frame_shapes() else []
+
+    def chunk():
+        features = None
+        if new_frame_only and older:
+            newest = pol.fast_frame_features({k: v[:, 1:] for k, v in obs.items()})
+            features = [torch.cat([a, b], dim=1) for a, b in zip(older, newest)]
+        pol.generate_actions(obs, sampler=sampler, num_inference_steps=steps, generator=g, features=features)
+
     wall, cpu = [], []
     with torch.inference_mode():
-        pol.generate_actions(obs, sampler=sampler, num_inference_steps=steps, generator=g)
+        chunk()
         for _ in range(reps):
             t, c = time.perf_counter(), time.thread_time()
-            pol.generate_actions(obs, sampler=sampler, num_inference_steps=steps, generator=g)
+            chunk()
             wall.append(time.perf_counter() - t)
             cpu.append(time.thread_time() - c)
     return statistics.median(wall) * 1e3, statistics.median(cpu) * 1e3
@@ -106,12 +126,13 @@ def bench(preset: str, variant: str, args, **overrides) -> dict:
     pol.enable_fast_inference(1)
     student = DiffusionPolicy(student_config(cfg), load_pretrained=False)
     student.load_state_dict(pol.state_dict())
-    student.enable_fast_inference(1)
-    for sampler, steps in COLUMNS:
+    for key, _, sampler, steps, precision, new_frame in COLUMNS:
+        net = student if sampler == "consistency" else pol
+        net.enable_fast_inference(1, precision)
         reps = 1 if (small and steps == 100) else (3 if small and steps > 4 else args.reps)
-        wall, cpu = latency_ms(student if sampler == "consistency" else pol, sampler, steps, reps)
-        row[f"{sampler}{steps}_ms"] = round(wall, 2)
-        row[f"{sampler}{steps}_cpu_ms"] = round(cpu, 2)
+        wall, cpu = latency_ms(net, sampler, steps, reps, new_frame)
+        row[f"{key}_ms"] = round(wall, 2)
+        row[f"{key}_cpu_ms"] = round(cpu, 2)
     return row
 
 
@@ -138,14 +159,14 @@ def main() -> None:
     ref1 = reference_ms()
     print(f"\nthreads {args.threads}; reference 256x256 matmul {ref0:.3f} ms before, {ref1:.3f} ms after")
     print("\nlatency: median wall ms / median CPU ms per chunk (batch 1, To = 2)")
-    print("\n| preset | variant | patch | params | train samples/s (batch) | DDPM-100 | DDIM-16 | DDIM-8 | "
-          "student 1 | student 2 | student 4 |")
-    print("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print("\n| preset | variant | patch | params | train samples/s (batch) | " +
+          " | ".join(c[1] for c in COLUMNS) + " |")
+    print("| --- | --- | --- | ---: | ---: | " + " | ".join("---:" for _ in COLUMNS) + " |")
     for r in rows:
         patch = r.get("imu_patch", make_config(r["variant"], r["preset"]).imu_patch)
         print(f"| {r['preset']} | {r['variant']} | {patch} | {r['parameters'] / 1e6:.2f} M | "
               f"{r['train_samples_s']:.0f} ({r['train_batch']}) | " +
-              " | ".join(f"{r[f'{s}{n}_ms']:.1f} / {r[f'{s}{n}_cpu_ms']:.1f}" for s, n in COLUMNS) + " |")
+              " | ".join(f"{r[f'{c[0]}_ms']:.1f} / {r[f'{c[0]}_cpu_ms']:.1f}" for c in COLUMNS) + " |")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"reference_ms": [ref0, ref1], "threads": args.threads, "rows": rows}, fh, indent=1)
