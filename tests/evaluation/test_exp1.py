@@ -3,6 +3,8 @@ unchanged ControlLoop (a replay of the privileged inserter grasps from the table
 inserts; a policy that pushes into the board stays under the force limit), the protocol's
 seeds and aids, the failure classes, the payload compensation and the Wilson interval."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -47,6 +49,23 @@ def test_aids_follow_the_rows_senses(imu, force, zeroed, aids, guard, settle):
     assert (loop.tilt_guard.enabled, loop.settle.enabled) == (guard, settle)
     assert loop.zero_imu_readings == zeroed
     assert loop.latency == "measured" and loop.admittance.force_limit_n == 5.0
+
+
+def test_cli_gripper_latch_is_on_every_row_and_names_the_run():
+    import argparse
+
+    from trantac.cli.eval_exp1 import build_exp1_config, register_exp1
+    from trantac.evaluation.exp1_run import row_label, run_name
+
+    parser = argparse.ArgumentParser()
+    register_exp1(parser.add_subparsers())
+    args = ["exp1", "--task", "usb", "--policy", "p"]
+    plain, latched = (build_exp1_config(parser.parse_args(a)) for a in (args, [*args, "--gripper-latch"]))
+    assert not plain.loop.gripper_latch.enabled and run_name("vision", plain) == "vision_usb"
+    bare = dataclasses.replace(latched, aids=False)
+    for imu, force in ((False, False), (False, True), (True, False)):  # it reads no sensor
+        assert latched.loop_for(imu, force).gripper_latch.enabled and bare.loop_for(imu, force).gripper_latch.enabled
+    assert run_name("vision", latched) == "vision_usb_latch" and "gripper latch" in row_label("vision", latched)
 
 
 def _priv(**kw):

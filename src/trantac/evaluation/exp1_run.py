@@ -59,12 +59,14 @@ class Exp1Run:
 
 
 def run_name(variant: str, cfg: Exp1Config) -> str:
-    """<variant>_<task>, with _imu_zeroed, _no_aids and _ft<K> where they apply."""
+    """<variant>_<task>, with _imu_zeroed, _no_aids, _latch and _ft<K> where they apply."""
     name = f"{variant}_{cfg.task}"
     if cfg.imu_zeroed:
         name += "_imu_zeroed"
     if not cfg.aids:
         name += "_no_aids"
+    if cfg.loop.gripper_latch.enabled:
+        name += "_latch"
     if cfg.ft_noise_scale != 1.0:
         name += f"_ft{cfg.ft_noise_scale:g}"
     return name
@@ -73,6 +75,7 @@ def run_name(variant: str, cfg: Exp1Config) -> str:
 def row_label(variant: str, cfg: Exp1Config) -> str:
     """The Table II row of a run: the variant, with a suffix for a control or an ablation."""
     tags = [t for t, on in (("imu_zeroed", cfg.imu_zeroed), ("no_aids", not cfg.aids),
+                            ("gripper latch", cfg.loop.gripper_latch.enabled),
                             (f"ft x{cfg.ft_noise_scale:g}", cfg.ft_noise_scale != 1.0)) if on]
     return variant + ("/" + ", ".join(tags) if tags else "")
 
@@ -92,7 +95,8 @@ def evaluate_exp1_run(run: Exp1Run, out_dir: str | Path, workers: int = 1,
     loop = run.cfg.loop_for(pcfg.uses_imu, pcfg.uses_force)
     meta = {"policy": run.policy.describe(), "row": row_label(pcfg.variant, run.cfg), "wall_s": wall,
             "workers": workers, "config": dataclasses.asdict(run.cfg), "world": dataclasses.asdict(world),
-            "aids_used": {"tilt_guard": loop.tilt_guard.enabled, "settle": loop.settle.enabled},
+            "aids_used": {"tilt_guard": loop.tilt_guard.enabled, "settle": loop.settle.enabled,
+                          "gripper_latch": loop.gripper_latch.enabled},
             **provenance()}
     summary = save_exp1_run(res, out_dir, run.name, meta)
     return summary, meta, format_run(run.name, pcfg.variant, run.cfg.task, summary, wall)

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 from trantac.runtime.admittance import AdmittanceConfig
 from trantac.runtime.ensemble import EnsembleConfig
+from trantac.runtime.gripper_latch import GripperLatchConfig
 from trantac.runtime.safety import SafetyConfig
 from trantac.runtime.settle import SettleConfig
 from trantac.runtime.tilt import TiltGuardConfig
@@ -40,6 +41,7 @@ class LoopConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     tilt_guard: TiltGuardConfig = field(default_factory=TiltGuardConfig)  # reads the tips' IMU
     settle: SettleConfig = field(default_factory=SettleConfig)  # a still moment after landing
+    gripper_latch: GripperLatchConfig = field(default_factory=GripperLatchConfig)  # reads the chunks only
 
     def __post_init__(self) -> None:
         for name in ("frame_hz", "policy_hz", "control_hz"):

@@ -29,6 +29,7 @@ from trantac.runtime.admittance import AdmittanceController
 from trantac.runtime.camera.base import Camera
 from trantac.runtime.config import LoopConfig
 from trantac.runtime.ensemble import TemporalEnsembler
+from trantac.runtime.gripper_latch import GripperLatch
 from trantac.runtime.observation import ObservationAssembler
 from trantac.runtime.robot.base import Robot
 from trantac.runtime.safety import SafetyFilter, Watchdog, valid_chunk
@@ -53,6 +54,7 @@ class LoopStats:
     settle_ticks: int = 0  # ticks held still after the first touch (runtime/settle.py)
     max_tilt_rad: float = 0.0  # largest tilt of the held object the tips measured
     max_force_n: float = 0.0  # largest wrist force magnitude seen at any control tick
+    gripper_latch_call: int | None = None  # the policy call that closed the gripper latch
     inference_s: list[float] = field(default_factory=list)
     stopped_by: str = "duration"
 
@@ -64,7 +66,7 @@ class LoopStats:
             "stale_ticks": self.stale_ticks, "hold_ticks": self.hold_ticks,
             "clamped_ticks": self.clamped_ticks, "max_force_n": self.max_force_n,
             "tilt_guard_ticks": self.tilt_guard_ticks, "max_tilt_rad": self.max_tilt_rad,
-            "settle_ticks": self.settle_ticks,
+            "settle_ticks": self.settle_ticks, "gripper_latch_call": self.gripper_latch_call,
             "inference_mean_s": float(inf.mean()), "inference_max_s": float(inf.max()),
             "stopped_by": self.stopped_by,
         }
@@ -91,6 +93,7 @@ class ControlLoop:
         self.safety = SafetyFilter(self.cfg.safety)
         self.tilt_guard = TiltGuard(self.cfg.tilt_guard)
         self.settle = TouchSettle(self.cfg.settle)
+        self.gripper_latch = GripperLatch(self.cfg.gripper_latch)
         self.watchdog = Watchdog(self.cfg.safety.stale_after_s, robot.time)
         if self.cfg.inference == "sync":
             self.scheduler: SyncScheduler | ThreadScheduler = SyncScheduler(policy, self.cfg.latency)
@@ -133,6 +136,7 @@ class ControlLoop:
         self._last_sent: np.ndarray | None = None
         self._goal_cache: tuple = (None, None)
         start = self._hold_target(gripper_width)
+        self.gripper_latch.reset(start.gripper)
         self.safety.reset(start.pos if workspace_reference is None else workspace_reference)
         self.last_command = start
         self._seg = (start, t0)  # command and time at the start of the current frame
@@ -164,6 +168,7 @@ class ControlLoop:
         stats.tilt_guard_ticks = self.tilt_guard.active_ticks
         stats.max_tilt_rad = self.tilt_guard.max_tilt
         stats.settle_ticks = self.settle.ticks
+        stats.gripper_latch_call = self.gripper_latch.closed_at_call
         stats.duration_s = robot.time() - t0
         return stats
 
@@ -195,7 +200,7 @@ class ControlLoop:
         for rel in self.scheduler.poll(t):
             stats.inference_s.append(rel.inference_s)
             if valid_chunk(rel.chunk):
-                self.ensembler.add(rel.chunk, rel.start_step)
+                self.ensembler.add(self.gripper_latch.apply(rel.chunk), rel.start_step)
                 if not self.watchdog.stale():
                     self._hold = None
             else:  # a network producing garbage: drop its earlier plans too and hold
