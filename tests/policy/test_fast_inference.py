@@ -111,3 +111,11 @@ def test_bfloat16_chunks_stay_close_to_float32(variant):
     assert ((bf16 - fp32).abs() / span.abs().clamp(min=1e-6)).max().item() < 0.05
     with pytest.raises(ValueError, match="precision"):
         pol.enable_fast_inference(1, "float16")
+
+
+def test_the_fast_asinh_is_asinh():
+    from trantac.policy.model import asinh
+
+    x = torch.cat([torch.randn(10_000) * s for s in (1e-6, 1e-2, 1.0, 30.0, 1e4)])
+    torch.testing.assert_close(asinh(x), torch.asinh(x), rtol=2e-6, atol=3e-7)
+    assert torch.equal(asinh(-x), -asinh(x)) and asinh(torch.zeros(1)).item() == 0.0
