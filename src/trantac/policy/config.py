@@ -141,6 +141,10 @@ class PolicyConfig:
     vision_backbone: str = "small"
     vision_dim: int = 64  # per-frame feature (paper: 512)
     vision_width: int = 32  # channel width of the small backbone
+    # The small backbone's stride-2 layers of its four (the rest stride 1) and its spatial-
+    # softmax keypoints: 4 and 16 leave a 6 x 6 map of a 96 x 96 image, 3 a 12 x 12 one.
+    vision_downsample: int = 4
+    vision_keypoints: int = 16
     vision_pretrained: str = ""  # path to a torchvision resnet18 state dict (no download)
     force_dim: int = 64  # paper: MLP to 512
     # Fusion transformer over the modality tokens of all To steps.
@@ -176,7 +180,9 @@ class PolicyConfig:
             raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
         if self.vision_backbone not in ("resnet18", "small"):
             raise ValueError(f"vision_backbone must be 'resnet18' or 'small', got {self.vision_backbone!r}")
-        for name in ("obs_horizon", "action_horizon", "action_dim", "imu_window", "imu_dim",
+        if not 1 <= self.vision_downsample <= 4:
+            raise ValueError(f"vision_downsample must be in 1..4, got {self.vision_downsample}")
+        for name in ("obs_horizon", "action_horizon", "action_dim", "imu_window", "imu_dim", "vision_keypoints",
                      "imu_patch", "fusion_dim", "obs_feature_dim", "num_train_timesteps",
                      "num_inference_steps", "kernel_size", "n_groups", "step_embed_dim"):
             if int(getattr(self, name)) < 1:

@@ -55,7 +55,8 @@ class DiffusionPolicy(nn.Module):
         modalities: list[int] = []
         if cfg.uses_vision:
             self.vision = VisionEncoder(cfg.vision_backbone, cfg.vision_dim, cfg.vision_width,
-                                        cfg.vision_pretrained if load_pretrained else "")
+                                        cfg.vision_pretrained if load_pretrained else "",
+                                        cfg.vision_downsample, cfg.vision_keypoints)
             modalities.append(_VISION)
         if cfg.uses_imu:
             self.imu = IMUEncoder(cfg.imu_window, cfg.imu_channels, cfg.imu_dim, cfg.imu_layers,

@@ -90,21 +90,22 @@ class ResNet18GN(nn.Module):
 
 
 class SmallCNN(nn.Module):
-    """(N, 3, H, W) -> (N, out_dim): four stride-2 GroupNorm conv layers and a spatial
-    softmax (expected keypoint coordinates), which keeps *where* things are, as the
-    insertion needs, at a fraction of ResNet-18's cost."""
+    """(N, 3, H, W) -> (N, out_dim): four GroupNorm conv layers, the first `downsample` of
+    stride 2, and a spatial softmax (expected coordinates of `keypoints` keypoints), which
+    keeps *where* things are, as the insertion needs, at a fraction of ResNet-18's cost."""
 
-    def __init__(self, out_dim: int = 64, width: int = 32) -> None:
+    def __init__(self, out_dim: int = 64, width: int = 32, downsample: int = 4, keypoints: int = 16) -> None:
         super().__init__()
         chans = (width // 2, width, width, width)
         layers: list[nn.Module] = []
         cin = 3
-        for c in chans:
-            layers += [nn.Conv2d(cin, c, 3, 2, 1), nn.GroupNorm(max(1, c // 8), c), nn.ReLU(inplace=True)]
+        for i, c in enumerate(chans):
+            layers += [nn.Conv2d(cin, c, 3, 2 if i < downsample else 1, 1), nn.GroupNorm(max(1, c // 8), c),
+                       nn.ReLU(inplace=True)]
             cin = c
         self.body = nn.Sequential(*layers)
-        self.keypoints = nn.Conv2d(cin, 16, 1)
-        self.proj = nn.Linear(32, out_dim)
+        self.keypoints = nn.Conv2d(cin, keypoints, 1)
+        self.proj = nn.Linear(2 * keypoints, out_dim)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         f = self.keypoints(self.body(x))  # (N, K, h, w)
@@ -126,7 +127,8 @@ IMAGENET_STD = (0.229, 0.224, 0.225)
 class VisionEncoder(nn.Module):
     """(N, 3, H, W) in [0, 1] -> (N, out_dim)."""
 
-    def __init__(self, backbone: str, out_dim: int, width: int = 32, pretrained: str = "") -> None:
+    def __init__(self, backbone: str, out_dim: int, width: int = 32, pretrained: str = "",
+                 downsample: int = 4, keypoints: int = 16) -> None:
         super().__init__()
         if backbone == "resnet18":
             self.net: nn.Module = ResNet18GN(out_dim)
@@ -135,7 +137,7 @@ class VisionEncoder(nn.Module):
         elif backbone == "small":
             if pretrained:
                 raise ValueError("vision_pretrained needs vision_backbone='resnet18'")
-            self.net = SmallCNN(out_dim, width)
+            self.net = SmallCNN(out_dim, width, downsample, keypoints)
         else:
             raise ValueError(f"unknown vision backbone {backbone!r}")
         self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1), persistent=False)
