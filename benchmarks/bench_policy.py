@@ -5,12 +5,14 @@
 
 For each preset and variant: parameter count; training samples per second (forward,
 backward, AdamW step on a synthetic batch of the contract shapes); and the latency of one
-action chunk (batch 1, the last two observations, the runner's traced path) with
+action chunk (batch 1, the last two observations) with
 DDPM-100, DDIM-16 and DDIM-8, and a consistency student's (trantac.training.distill) 1, 2
-and 4 steps. Then the student's 1 step three more ways: "new frame" encodes only the
-newest of the two frames, as PolicyRunner does when the policy is asked every frame
-(24 Hz: the older frame's features are kept from the call before); "bf16" with the
-bfloat16 inference copy (trantac.policy.fast); and both. The student is the same network
+and 4 steps, all through the runner's default compiled path (ONNX Runtime on the CPU).
+Then the student's 1 step more ways: "new frame" encodes only the newest of the two
+frames, as PolicyRunner does when the policy is asked every frame (24 Hz: the older
+frame's features are kept from the call before); "TorchScript", the same network traced
+instead, the baseline of the ratio; "bf16" with the bfloat16 inference copy
+(trantac.policy.fast; a TorchScript trace, for CPUs with AMX-BF16). The student is the same network
 with the teacher's weights, not distilled: the benchmark times the network, whose cost
 per step does not depend on how well it was trained. Latencies are medians. A fixed
 reference workload (a 256x256 float32 matmul) is timed in the same run so that figures
@@ -32,14 +34,17 @@ from trantac.policy.config import VARIANTS, make_config
 if TYPE_CHECKING:  # the model (and diffusers) load in bench(), so that --help stays quick
     from trantac.policy import DiffusionPolicy
 
-# (column key, header, sampler, steps, precision, only the newest frame encoded)
-COLUMNS = (("ddpm100", "DDPM-100", "ddpm", 100, "float32", False),
-           ("ddim16", "DDIM-16", "ddim", 16, "float32", False),
-           ("ddim8", "DDIM-8", "ddim", 8, "float32", False),
-           *((f"consistency{k}", f"student {k}", "consistency", k, "float32", False) for k in (1, 2, 4)),
-           ("consistency1_new_frame", "student 1, new frame", "consistency", 1, "float32", True),
-           ("consistency1_bf16", "student 1, bf16", "consistency", 1, "bfloat16", False),
-           ("consistency1_bf16_new_frame", "student 1, bf16, new frame", "consistency", 1, "bfloat16", True))
+# (column key, header, sampler, steps, precision, backend, only the newest frame encoded)
+COLUMNS = (("ddpm100", "DDPM-100", "ddpm", 100, "float32", "auto", False),
+           ("ddim16", "DDIM-16", "ddim", 16, "float32", "auto", False),
+           ("ddim8", "DDIM-8", "ddim", 8, "float32", "auto", False),
+           *((f"consistency{k}", f"student {k}", "consistency", k, "float32", "auto", False) for k in (1, 2, 4)),
+           ("consistency1_new_frame", "student 1, new frame", "consistency", 1, "float32", "auto", True),
+           ("consistency1_torch", "student 1, TorchScript", "consistency", 1, "float32", "torch", False),
+           ("consistency1_torch_new_frame", "student 1, TorchScript, new frame", "consistency", 1, "float32",
+            "torch", True),
+           ("consistency1_bf16", "student 1, bf16", "consistency", 1, "bfloat16", "torch", False),
+           ("consistency1_bf16_new_frame", "student 1, bf16, new frame", "consistency", 1, "bfloat16", "torch", True))
 
 
 def reference_ms(n: int = 200) -> float:
@@ -123,12 +128,14 @@ def bench(preset: str, variant: str, args, **overrides) -> dict:
     small = preset == "paper"
     row["train_batch"] = 8 if small else 64
     row["train_samples_s"] = round(train_rate(pol, row["train_batch"], 2 if small else args.train_steps), 1)
-    pol.enable_fast_inference(1)
     student = DiffusionPolicy(student_config(cfg), load_pretrained=False)
     student.load_state_dict(pol.state_dict())
-    for key, _, sampler, steps, precision, new_frame in COLUMNS:
+    compiled = {}
+    for key, _, sampler, steps, precision, backend, new_frame in COLUMNS:
         net = student if sampler == "consistency" else pol
-        net.enable_fast_inference(1, precision)
+        if compiled.get(id(net)) != (precision, backend):
+            net.enable_fast_inference(1, precision, backend)
+            compiled[id(net)] = (precision, backend)
         reps = 1 if (small and steps == 100) else (3 if small and steps > 4 else args.reps)
         wall, cpu = latency_ms(net, sampler, steps, reps, new_frame)
         row[f"{key}_ms"] = round(wall, 2)

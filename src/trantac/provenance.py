@@ -8,7 +8,7 @@ import platform
 import time
 from importlib import metadata
 
-PACKAGES = ("trantac", "numpy", "torch", "mujoco", "gymnasium", "scipy")
+PACKAGES = ("trantac", "numpy", "torch", "onnxruntime", "mujoco", "gymnasium", "scipy")
 
 
 def provenance() -> dict:
@@ -24,6 +24,19 @@ def provenance() -> dict:
         "packages": versions,
         "python": platform.python_version(),
         "machine": {"platform": platform.platform(), "architecture": platform.machine(),
-                    "processor": platform.processor() or None, "cpu_count": os.cpu_count()},
+                    "processor": _cpu_model() or platform.processor() or None, "cpu_count": os.cpu_count()},
         "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
+
+
+def _cpu_model() -> str | None:
+    """The CPU's model name on Linux (platform.processor() is often empty there): with
+    measured inference latency charged to the simulated clock, results depend on it."""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return None

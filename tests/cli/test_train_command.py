@@ -63,6 +63,18 @@ def test_dropout_and_tilt_mix_options(store, tmp_path, capsys):
     assert "imu_tilt_mix" in capsys.readouterr().err
 
 
+def test_set_overrides_any_config_field_and_refuses_unknown_ones(store, tmp_path, capsys):
+    out = tmp_path / "set"
+    assert _train(store, out, "--policy", "vision", "--set", "vision_downsample=3",
+                  "--set", "vision_keypoints=8") == 0
+    config = PolicyRunner.from_pretrained(out).config
+    assert (config.vision_downsample, config.vision_keypoints) == (3, 8)
+    assert _train(store, tmp_path / "bad1", "--policy", "vision", "--set", "no_such_field=1") == 2
+    assert "no_such_field" in capsys.readouterr().err
+    assert _train(store, tmp_path / "bad2", "--policy", "vision", "--set", "vision_keypoints") == 2
+    assert "FIELD=VALUE" in capsys.readouterr().err
+
+
 def test_distill_writes_a_student_that_inherits_the_teacher(store, tmp_path, capsys):
     teacher = tmp_path / "teacher"
     assert _train(store, teacher, "--policy", "tactile") == 0

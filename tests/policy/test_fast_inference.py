@@ -1,5 +1,5 @@
-"""The traced inference path, the runner's per-frame feature cache and the bfloat16 copy
-give the chunks the eager network gives."""
+"""The compiled inference paths (TorchScript traces, ONNX Runtime), the runner's per-frame
+feature cache and the bfloat16 copy give the chunks the eager network gives."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ import torch
 from _policy_helpers import fake_obs, tiny_config
 from trantac.policy import DiffusionPolicy, PolicyRunner
 from trantac.policy.config import GRIPPER_KEY, VARIANTS
-from trantac.policy.fast import _UnfoldConv1d, lowered_unet
+from trantac.policy.fast import OrtModule, _UnfoldConv1d, lowered_unet
 from trantac.training.distill import student_config
 
 CASES = [(v, {}) for v in sorted(VARIANTS)] + [("vision", {"gripper_state": True})]
@@ -34,23 +34,42 @@ def _chunk(pol, obs, steps, **kw):
 
 @pytest.mark.parametrize("variant,kw", CASES)
 @pytest.mark.parametrize("student", [False, True])
-def test_traced_chunks_equal_eager_ones(variant, kw, student):
+@pytest.mark.parametrize("backend", ["torch", "onnxruntime"])
+def test_compiled_chunks_equal_eager_ones(variant, kw, student, backend):
     pol = _policy(variant, student, **kw)
     obs = _obs(pol.config)
     steps = 2 if student else 3
     eager = _chunk(pol, obs, steps)
-    pol.enable_fast_inference(1)
-    assert {"unet", "condition"} <= set(pol._fast[1])
-    traced = _chunk(pol, obs, steps)
-    torch.testing.assert_close(traced, eager, rtol=0, atol=1e-5)
-    other = _obs(pol.config, seed=1)  # the trace is not tied to its example inputs
+    pol.enable_fast_inference(1, backend=backend)
+    assert pol._fast_backend[1] == backend and {"unet", "condition"} <= set(pol._fast[1])
+    compiled = _chunk(pol, obs, steps)
+    if backend == "onnxruntime":
+        assert all(isinstance(m, OrtModule) for m in pol._fast[1].values())
+    assert not any(m.training for m in pol.modules())  # exporting left the policy in eval mode
+    torch.testing.assert_close(compiled, eager, rtol=0, atol=1e-5)
+    other = _obs(pol.config, seed=1)  # the compiled form is not tied to its example inputs
     pol2 = _policy(variant, student, **kw)
     torch.testing.assert_close(_chunk(pol, other, steps), _chunk(pol2, other, steps), rtol=0, atol=1e-5)
 
 
-def test_the_traced_path_still_checks_shapes():
+def test_the_backend_is_chosen_and_checked():
+    pol = _policy("tactile", student=True)
+    runner = PolicyRunner(pol, num_inference_steps=1)
+    assert runner.backend == "onnxruntime"  # the CPU default where it is installed
+    assert PolicyRunner(_policy("tactile", student=True), num_inference_steps=1, backend="torch").backend == "torch"
+    assert PolicyRunner(_policy("tactile", student=True), num_inference_steps=1, fast=False).backend == "eager"
+    with pytest.raises(ValueError, match="backend"):
+        pol.enable_fast_inference(1, backend="tensorrt")
+    with pytest.raises(ValueError, match="bfloat16"):
+        pol.enable_fast_inference(1, "bfloat16", backend="onnxruntime")
+    pol.enable_fast_inference(1, "bfloat16")  # auto: bfloat16 copies are torch traces
+    assert pol._fast_backend[1] == "torch"
+
+
+@pytest.mark.parametrize("backend", ["torch", "onnxruntime"])
+def test_the_compiled_path_still_checks_shapes(backend):
     pol = _policy("tactile")
-    pol.enable_fast_inference(1)
+    pol.enable_fast_inference(1, backend=backend)
     obs = _obs(pol.config)
     obs["observation.imu.left"] = obs["observation.imu.left"][:, :, 1:]
     with pytest.raises(ValueError, match="observation.imu.left"):

@@ -45,6 +45,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "opening: trantac.policy.config.GRASPING_CHANGES); auto: where the demonstrations "
                         "open or close the gripper, as Experiment 1's do")
     p.add_argument("--vision-pretrained", help="torchvision resnet18 weights (.safetensors) for --preset paper")
+    p.add_argument("--set", dest="config_set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="any PolicyConfig field over the preset, VALUE in JSON (repeatable), e.g. "
+                        "--set vision_downsample=3 --set vision_keypoints=32")
     p.add_argument("--distill", metavar="TEACHER_DIR",
                    help="distil a consistency student from this trained policy directory (--policy, --preset "
                         "and the network options come from the teacher)")
@@ -77,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     if args.vision_pretrained:
         overrides.update(vision_pretrained=args.vision_pretrained, vision_backbone="resnet18")
     try:
+        overrides.update(_config_settings(args.config_set))
         probe = make_config(args.policy, args.preset, **overrides)
         episodes = [int(e) for e in args.episodes.split(",")] if args.episodes else None
         ds = WindowDataset.for_policy(args.dataset, probe, episodes=episodes, images=probe.uses_vision)
@@ -99,6 +103,31 @@ def run(args: argparse.Namespace) -> int:
     if trainer.is_main:
         print(f"policy written to {out} (loss curve {Path(out) / 'loss.png'})")
     return 0
+
+
+def _config_settings(items: list[str]) -> dict:
+    """--set FIELD=VALUE items -> PolicyConfig overrides; VALUE is JSON (a bare word is a
+    string). Unknown fields are refused here rather than deep in the config."""
+    import dataclasses
+    import json
+
+    from trantac.policy.config import PolicyConfig
+
+    fields = {f.name for f in dataclasses.fields(PolicyConfig)}
+    out = {}
+    for item in items:
+        name, sep, raw = item.partition("=")
+        name = name.strip().replace("-", "_")
+        if not sep or not name:
+            raise ValueError(f"--set takes FIELD=VALUE, got {item!r}")
+        if name not in fields:
+            raise ValueError(f"--set: PolicyConfig has no field {name!r}")
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            value = raw
+        out[name] = tuple(value) if isinstance(value, list) else value
+    return out
 
 
 def _train_config(args: argparse.Namespace, settings: dict):

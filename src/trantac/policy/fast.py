@@ -1,26 +1,31 @@
-"""Inference-only forms of the network: TorchScript traces, and a bfloat16 copy.
+"""Inference-only forms of the network: ONNX Runtime sessions, TorchScript traces, and
+a bfloat16 copy.
 
 Two costs bound a chunk on a CPU, one per preset:
 
-- The cpu preset's chunk is a few hundred small operations, bound by Python dispatch.
-  Tracing the per-frame encoders, the fusion and the U-Net for one batch size (TorchScript)
-  removes most of it; the numbers stay the same.
-- The paper preset's chunk is bound by reading its ~90 M weights. At batch 1 a 1024-channel
-  kernel-5 convolution over 4 positions reads 21 MB for 21 M multiply-adds, so float32
-  runs at the memory's pace. `precision="bfloat16"` keeps a bfloat16 copy of the U-Net's
-  and the camera encoder's weights: half the bytes, and on CPUs with AMX-BF16 (Intel Xeon
-  since Sapphire Rapids) oneDNN's bfloat16 matmul and 2-d convolution run at 2-2.5x
-  float32. The U-Net's convolutions along time go through unfold + matmul, because
-  PyTorch's bfloat16 Conv1d at batch 1 is slower than its float32 one; normalisations and
-  activations stay float32 between them. The transformers (IMU, fusion) stay float32:
-  they are small. A bfloat16 chunk differs from the float32 one by about 1 % of the
-  noise prediction (tests/policy/test_fast_inference.py bounds it), so it is an option,
-  not the default.
+- The cpu preset's chunk is a few hundred small operations, bound by dispatch. Tracing
+  the per-frame encoders, the fusion and the U-Net for one batch size (TorchScript)
+  removes Python's share; exporting the same modules to ONNX and running them with ONNX
+  Runtime (`OrtModule`), which fuses operations and dispatches each in about a
+  microsecond, halves what remains. The numbers stay the same to float32 rounding.
+- The paper preset's chunk is bound by its batch-1 convolutions and the reading of its
+  ~90 M weights (a 1024-channel kernel-5 convolution over 4 positions reads 21 MB for
+  21 M multiply-adds). ONNX Runtime's kernels run it about 3x faster than PyTorch's.
+  `precision="bfloat16"` (torch backend) keeps a bfloat16 copy of the U-Net's and the
+  camera encoder's weights: half the bytes, and on CPUs with AMX-BF16 (Intel Xeon since
+  Sapphire Rapids) oneDNN's bfloat16 matmul and 2-d convolution run at 2-2.5x float32;
+  on CPUs without bfloat16 arithmetic it is slower. The U-Net's convolutions along time
+  go through unfold + matmul, because PyTorch's bfloat16 Conv1d at batch 1 is slower
+  than its float32 one; normalisations and activations stay float32 between them. The
+  transformers (IMU, fusion) stay float32: they are small. A bfloat16 chunk differs from
+  the float32 one by about 1 % of the noise prediction (tests/policy/test_fast_inference.py
+  bounds it), so it is an option, not the default.
 """
 
 from __future__ import annotations
 
 import copy
+import io
 import warnings
 
 import torch
@@ -28,6 +33,48 @@ import torch.nn.functional as F
 from torch import nn
 
 PRECISIONS = ("float32", "bfloat16")
+BACKENDS = ("auto", "torch", "onnxruntime")
+
+
+def onnxruntime_available() -> bool:
+    try:
+        import onnx  # noqa: F401  (the exporter writes its protobuf)
+        import onnxruntime  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def choose_backend(backend: str, device: torch.device, precision: str) -> str:
+    """"auto" -> "onnxruntime" for a float32 policy on the CPU where it is installed, else
+    "torch"; an explicit choice is checked."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if backend == "auto":
+        ok = device.type == "cpu" and precision == "float32" and onnxruntime_available()
+        return "onnxruntime" if ok else "torch"
+    if backend == "onnxruntime":
+        if device.type != "cpu":
+            raise ValueError("the onnxruntime backend runs on the CPU; use backend='torch' on a GPU")
+        if precision != "float32":
+            raise ValueError("the onnxruntime backend runs float32; bfloat16 is a torch-backend copy")
+        if not onnxruntime_available():
+            raise ImportError("the onnxruntime backend needs the onnx and onnxruntime packages")
+    return backend
+
+
+def compile_module(module: nn.Module, inputs: tuple, backend: str):
+    """`module` for these input shapes: a TorchScript trace ("torch") or an ONNX Runtime
+    session ("onnxruntime"), or None (with a warning) where it cannot be compiled, in
+    which case inference runs eagerly."""
+    if backend == "torch":
+        return trace(module, inputs)
+    try:
+        return OrtModule(module, inputs)
+    except Exception as exc:  # pragma: no cover - depends on the exporter's coverage
+        warnings.warn(f"exporting {type(module).__name__} to ONNX failed ({exc}); it runs as a TorchScript trace",
+                      RuntimeWarning)
+        return trace(module, inputs)
 
 
 class _UnfoldConv1d(nn.Module):
@@ -149,3 +196,71 @@ def trace(module: nn.Module, inputs: tuple) -> torch.jit.ScriptModule | None:
         except Exception as exc:  # pragma: no cover - depends on the torch build
             warnings.warn(f"tracing {type(module).__name__} failed ({exc}); inference runs eagerly", RuntimeWarning)
             return None
+
+
+class OrtModule:
+    """A module exported to ONNX and run by ONNX Runtime on the CPU, called like the
+    traced module it stands for: the same tensor and dict-of-tensor arguments, torch
+    tensors out (one, or a list where the module returns a list). ONNX Runtime fuses the
+    graph's small operations and dispatches each in about a microsecond, where a
+    TorchScript trace still pays PyTorch's per-operator overhead: on a CPU a cpu-preset
+    chunk is bound by that overhead, and a paper-preset one gains from ONNX Runtime's
+    convolution kernels at batch 1."""
+
+    def __init__(self, module: nn.Module, inputs: tuple, threads: int | None = None) -> None:
+        import onnxruntime as ort
+
+        self._layout = [tuple(a) if isinstance(a, dict) else None for a in inputs]
+        flat = self._flatten(inputs)
+        names = [f"input{i}" for i in range(len(flat))]
+        with torch.no_grad():
+            self._single = isinstance(module(*inputs), torch.Tensor)
+        # the exporter sets the model to eval and afterwards back to its top module's mode,
+        # recursively: a wrapper made here is "training", which would leave the policy so
+        modes = [(m, m.training) for m in module.modules()]
+        buf = io.BytesIO()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the TorchScript-based exporter's deprecation and tracer notes
+            torch.onnx.export(_FlatArgs(module, self._layout), tuple(flat), buf, dynamo=False,
+                              input_names=names, opset_version=17, do_constant_folding=True)
+        for m, mode in modes:
+            m.training = mode
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = threads or torch.get_num_threads()
+        options.inter_op_num_threads = 1
+        options.log_severity_level = 3
+        self.session = ort.InferenceSession(buf.getvalue(), options, providers=["CPUExecutionProvider"])
+        # an input the graph does not read (a frame's unused key) is not among the session's
+        used = {i.name for i in self.session.get_inputs()}
+        self._feed = [(i, name) for i, name in enumerate(names) if name in used]
+
+    def _flatten(self, args: tuple) -> list[torch.Tensor]:
+        flat: list[torch.Tensor] = []
+        for a, keys in zip(args, self._layout):
+            flat.extend([a[k] for k in keys] if keys is not None else [a])
+        return flat
+
+    def __call__(self, *args):
+        flat = self._flatten(args)
+        feed = {name: flat[i].detach().contiguous().numpy() for i, name in self._feed}
+        out = [torch.from_numpy(o) for o in self.session.run(None, feed)]
+        return out[0] if self._single else out
+
+
+class _FlatArgs(nn.Module):
+    """`module` called with its dict arguments flattened to tensors, for the exporter."""
+
+    def __init__(self, module: nn.Module, layout: list) -> None:
+        super().__init__()
+        self.module, self.layout = module, layout
+
+    def forward(self, *flat: torch.Tensor):
+        args, i = [], 0
+        for keys in self.layout:
+            if keys is None:
+                args.append(flat[i])
+                i += 1
+            else:
+                args.append(dict(zip(keys, flat[i:i + len(keys)])))
+                i += len(keys)
+        return self.module(*args)

@@ -89,18 +89,23 @@ class DiffusionPolicy(nn.Module):
         self.noise_scheduler = DDPMScheduler(**sched)
         self.samplers = {"ddpm": DDPMScheduler(**sched),
                          "ddim": DDIMScheduler(**sched, set_alpha_to_one=True, steps_offset=0)}
-        # TorchScript traces per batch size (see enable_fast_inference), kept in a plain
-        # dict so that they are neither submodules nor in the state dict.
-        self._fast: dict[int, dict[str, torch.jit.ScriptModule]] = {}
+        # Compiled forms per batch size (see enable_fast_inference), kept in a plain dict
+        # so that they are neither submodules nor in the state dict.
+        self._fast: dict[int, dict] = {}
         self._fast_unet: dict[int, nn.Module] = {}
+        self._fast_backend: dict[int, str] = {}
 
-    def enable_fast_inference(self, batch_size: int = 1, precision: str = "float32") -> None:
-        """Trace the per-frame encoders, the fusion and the U-Net for `batch_size`
-        (trantac.policy.fast): on CPU the cpu preset's chunk is bound by Python dispatch,
-        and the traces cut it by about half with the same numbers. precision="bfloat16"
-        traces bfloat16 copies of the U-Net and the camera encoder instead (the paper
-        preset's chunk is bound by reading its weights). The traces share the float32
-        module's parameters; call again after loading other weights."""
+    def enable_fast_inference(self, batch_size: int = 1, precision: str = "float32",
+                              backend: str = "auto") -> None:
+        """Compile the per-frame encoders, the fusion and the U-Net for `batch_size`
+        (trantac.policy.fast). backend "torch": TorchScript traces, which halve a cpu
+        preset chunk (bound by Python dispatch) with the same numbers; "onnxruntime":
+        ONNX exports run by ONNX Runtime, about 3x faster again on a CPU (same numbers to
+        about 1e-6); "auto": onnxruntime for a policy on the CPU where it is installed,
+        torch otherwise. precision="bfloat16" (torch backend) compiles bfloat16 copies of
+        the U-Net and the camera encoder instead, which pays only on CPUs with AMX-BF16.
+        The compiled forms share or copy the module's weights as they are now: call again
+        after loading other weights."""
         from trantac.policy import fast
 
         if precision not in fast.PRECISIONS:
@@ -108,24 +113,26 @@ class DiffusionPolicy(nn.Module):
         cfg = self.config
         p = next(self.unet.parameters())
         b, dev = batch_size, p.device
+        backend = fast.choose_backend(backend, dev, precision)
+        self._fast_backend[b] = backend
         low = torch.bfloat16 if precision == "bfloat16" else None
         unet = fast.lowered_unet(self.unet, low) if low else self.unet
         x = torch.zeros(b, cfg.action_horizon, cfg.action_dim, device=dev)
         k = torch.zeros(b, dtype=torch.long, device=dev)
         cond = torch.zeros(b, self.global_cond_dim, device=dev)
-        traces = {"unet": fast.trace(unet, (x, k, cond))}
+        traces = {"unet": fast.compile_module(unet, (x, k, cond), backend)}
         frame = {key: torch.zeros(b, 1, *shape, device=dev) for key, shape in self.frame_shapes().items()}
         parts: list[torch.Tensor] = []
         if frame:
             vision = fast.lowered_vision(self.vision, low) if (low and cfg.uses_vision) else None
-            traces["frames"] = fast.trace(fast.FrameEncoder(self, vision), (frame,))
+            traces["frames"] = fast.compile_module(fast.FrameEncoder(self, vision), (frame,), backend)
             with torch.no_grad():
                 parts = [z.repeat(1, cfg.obs_horizon, 1, 1) for z in self.frame_features(frame, steps=1)]
         state = {POSE_KEY: torch.zeros(b, cfg.obs_horizon, cfg.pose_dim, device=dev)}
         state[POSE_KEY][..., 3] = state[POSE_KEY][..., 7] = 1.0  # a valid rotation (identity)
         if cfg.gripper_state:
             state[GRIPPER_KEY] = torch.zeros(b, cfg.obs_horizon, 1, device=dev)
-        traces["condition"] = fast.trace(fast.Conditioner(self), (state, *parts))
+        traces["condition"] = fast.compile_module(fast.Conditioner(self), (state, *parts), backend)
         self._fast[b] = {name: t for name, t in traces.items() if t is not None}
         self._fast_unet[b] = unet  # what a student's sampler traces are built around
 
@@ -327,8 +334,8 @@ class DiffusionPolicy(nn.Module):
                                            generator)
         return self.from_model_actions(self.normalizer.unnormalize(ACTION_KEY, x), obs[POSE_KEY])
 
-    def _student_sampler(self, batch_size: int, timesteps) -> torch.jit.ScriptModule | None:
-        """The traced StudentSampler for these timesteps, traced on first use where
+    def _student_sampler(self, batch_size: int, timesteps):
+        """The compiled StudentSampler for these timesteps, compiled on first use where
         enable_fast_inference ran for this batch size; None otherwise."""
         from trantac.policy import fast
 
@@ -345,7 +352,7 @@ class DiffusionPolicy(nn.Module):
             cond = torch.zeros(batch_size, self.global_cond_dim, device=p.device)
             pose = torch.zeros(batch_size, cfg.obs_horizon, cfg.pose_dim, device=p.device)
             pose[..., 3] = pose[..., 7] = 1.0
-            traces[key] = fast.trace(module, (cond, noise, pose))
+            traces[key] = fast.compile_module(module, (cond, noise, pose), self._fast_backend[batch_size])
         return traces[key]
 
     # ---------------------------------------------------------------- action frame

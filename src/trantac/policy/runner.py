@@ -30,10 +30,12 @@ class PolicyRunner:
     def __init__(self, policy: DiffusionPolicy, sampler: str | None = None,
                  num_inference_steps: int | None = None, seed: int | None = 0,
                  device: str | torch.device = "cpu", fast: bool = True,
-                 precision: str = "float32") -> None:
-        """fast: trace the encoders, the fusion and the U-Net for batch 1 (the same numbers
-        to float32 rounding, about half the latency on CPU); precision "bfloat16" traces
-        bfloat16 copies of the U-Net and camera encoder (trantac.policy.fast).
+                 precision: str = "float32", backend: str = "auto") -> None:
+        """fast: compile the encoders, the fusion and the U-Net for batch 1 (the same
+        numbers to float32 rounding): on the CPU through ONNX Runtime (backend "auto" or
+        "onnxruntime"; 1.5-3.5x faster than the traces), else as TorchScript traces
+        ("torch"); precision "bfloat16" traces bfloat16 copies of the U-Net and camera
+        encoder (trantac.policy.fast; for CPUs with AMX-BF16).
         The sampler's generator is seeded at every reset(), so a rollout is reproducible;
         within one, every chunk starts from fresh noise. (Starting each from the same
         seeded noise makes consecutive chunks agree, but wherever the data are ambiguous
@@ -41,9 +43,10 @@ class PolicyRunner:
         rollout. Fresh noise lets the ensembling average such leanings out.)"""
         self.policy = policy.to(device).eval()
         if fast:
-            self.policy.enable_fast_inference(1, precision)
+            self.policy.enable_fast_inference(1, precision, backend)
         elif precision != "float32":
-            raise ValueError("precision other than float32 needs fast=True (it is a traced copy)")
+            raise ValueError("precision other than float32 needs fast=True (it is a compiled copy)")
+        self.backend = self.policy._fast_backend.get(1, "eager") if fast else "eager"
         self.config: PolicyConfig = policy.config
         self.sampler = sampler or self.config.sampler
         self.num_inference_steps = num_inference_steps
@@ -59,9 +62,9 @@ class PolicyRunner:
     def from_pretrained(cls, directory: str | Path, sampler: str | None = None,
                         num_inference_steps: int | None = None, seed: int | None = 0,
                         device: str | torch.device = "cpu", use_ema: bool = True,
-                        fast: bool = True, precision: str = "float32") -> PolicyRunner:
+                        fast: bool = True, precision: str = "float32", backend: str = "auto") -> PolicyRunner:
         policy = load_pretrained(directory, use_ema=use_ema, device=device)
-        return cls(policy, sampler, num_inference_steps, seed, device, fast, precision)
+        return cls(policy, sampler, num_inference_steps, seed, device, fast, precision, backend)
 
     def reset(self) -> None:
         """Forget the observation history (call at every episode start); reseed sampling

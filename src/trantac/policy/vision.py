@@ -111,11 +111,16 @@ class SmallCNN(nn.Module):
         f = self.keypoints(self.body(x))  # (N, K, h, w)
         n, k, h, w = f.shape
         attn = torch.softmax(f.flatten(2), dim=-1).view(n, k, h, w)
-        ys = torch.linspace(-1.0, 1.0, h, device=x.device, dtype=x.dtype)
-        xs = torch.linspace(-1.0, 1.0, w, device=x.device, dtype=x.dtype)
+        ys, xs = _unit_grid(h, x), _unit_grid(w, x)
         ey = (attn.sum(3) * ys).sum(-1)
         ex = (attn.sum(2) * xs).sum(-1)
         return self.proj(torch.cat([ex, ey], dim=1))
+
+
+def _unit_grid(n: int, like: torch.Tensor) -> torch.Tensor:
+    """n evenly spaced coordinates from -1 to 1 (torch.linspace's values within 1e-7),
+    built from arange: the ONNX exporter turns linspace into a float64 graph."""
+    return torch.arange(n, device=like.device, dtype=like.dtype) * (2.0 / max(n - 1, 1)) - 1.0
 
 
 # ImageNet statistics: torchvision weights expect them, and they are a fine fixed
