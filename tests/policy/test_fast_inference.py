@@ -43,6 +43,8 @@ def test_compiled_chunks_equal_eager_ones(variant, kw, student, backend):
     pol.enable_fast_inference(1, backend=backend)
     assert pol._fast_backend[1] == backend and {"unet", "condition"} <= set(pol._fast[1])
     compiled = _chunk(pol, obs, steps)
+    # the whole chunk after the frame encoders is one compiled sampler graph
+    assert {k.split(":")[0] for k in pol._fast[1]} >= {"consistency" if student else "ddim"}
     if backend == "onnxruntime":
         assert all(isinstance(m, OrtModule) for m in pol._fast[1].values())
     assert not any(m.training for m in pol.modules())  # exporting left the policy in eval mode

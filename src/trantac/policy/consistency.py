@@ -56,16 +56,20 @@ def clean_from_eps(x: torch.Tensor, eps: torch.Tensor, t: torch.Tensor,
 
 
 def ddim_step(x: torch.Tensor, eps: torch.Tensor, t: torch.Tensor, t_prev: torch.Tensor,
-              alphas_cumprod: torch.Tensor, clip: bool) -> torch.Tensor:
+              alphas_cumprod: torch.Tensor, clip: bool, rederive_eps: bool = True) -> torch.Tensor:
     """One deterministic DDIM step x_t -> x_{t_prev} per sample (t_prev < 0: to the clean
-    end), as DDIMScheduler.step with eta = 0 does it, clipping x_0 to [-1, 1] (and
-    re-deriving the noise from it) when the teacher samples with clip_sample."""
+    end), clipping x_0 to [-1, 1] when the policy samples with clip_sample. rederive_eps:
+    the noise is re-derived from the clipped x_0 (DDIMScheduler.step's
+    use_clipped_model_output, which keeps x_t on the line through x_0, as the
+    distillation's teacher steps do); False is that step's default, the policy's own
+    DDIM sampler."""
     a = _at(alphas_cumprod, t, x)
     a_prev = _at(alphas_cumprod, t_prev, x)
     x0 = (x - (1 - a).sqrt() * eps) / a.sqrt()
     if clip:
         x0 = x0.clamp(-1.0, 1.0)
-        eps = (x - a.sqrt() * x0) / (1 - a).sqrt()
+        if rederive_eps:
+            eps = (x - a.sqrt() * x0) / (1 - a).sqrt()
     return a_prev.sqrt() * x0 + (1 - a_prev).sqrt() * eps
 
 

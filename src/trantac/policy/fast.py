@@ -162,24 +162,43 @@ class Conditioner(nn.Module):
         return self.policy.condition(list(parts), obs)[0]
 
 
-class StudentSampler(nn.Module):
-    """A consistency student's chunk from its condition, `len(timesteps)` steps, to SI:
-    (cond (B, G), noise (steps, B, Ta, A), pose (B, To, 9)) -> (B, Ta, A). Traced, it
-    takes the sampler's few dozen small operations out of Python too."""
+class ChunkSampler(nn.Module):
+    """A whole chunk in one compiled graph, from the frames' features and the
+    proprioception to SI targets: the fusion (DiffusionPolicy.condition), every sampler
+    step and the unnormalisation. (state {pose, [gripper]}, noise (n, B, Ta, A),
+    *parts) -> (B, Ta, A). Compiled, it takes the sampler's few dozen small operations
+    per step, and one call into the backend per step, out of the chunk.
 
-    def __init__(self, policy: nn.Module, unet: nn.Module, timesteps, alphas_cumprod: torch.Tensor,
-                 clip: bool) -> None:
+    kind "consistency": a student's multistep consistency sampling over `timesteps`
+    (n = len(timesteps) noise draws). kind "ddim": a diffusion policy's deterministic
+    DDIM over `timesteps`, step by step as diffusers' DDIMScheduler.step runs it with
+    eta = 0 (n = 1: the starting noise; each step goes `stride` timesteps down, below
+    0 to the clean end)."""
+
+    def __init__(self, policy: nn.Module, unet: nn.Module, kind: str, timesteps, alphas_cumprod: torch.Tensor,
+                 clip: bool, stride: int = 0) -> None:
         super().__init__()
-        self.policy, self.unet, self.timesteps, self.clip = policy, unet, [int(t) for t in timesteps], clip
+        if kind not in ("consistency", "ddim"):
+            raise ValueError(f"kind must be 'consistency' or 'ddim', got {kind!r}")
+        self.policy, self.unet, self.kind = policy, unet, kind
+        self.timesteps, self.clip, self.stride = [int(t) for t in timesteps], clip, stride
         self.register_buffer("alphas_cumprod", alphas_cumprod.clone().float(), persistent=False)
 
-    def forward(self, cond: torch.Tensor, noise: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
-        from trantac.policy.config import ACTION_KEY
-        from trantac.policy.consistency import consistency_sample
+    def forward(self, state: dict[str, torch.Tensor], noise: torch.Tensor, *parts: torch.Tensor) -> torch.Tensor:
+        from trantac.policy.config import ACTION_KEY, POSE_KEY
+        from trantac.policy.consistency import consistency_sample, ddim_step
 
-        x0 = consistency_sample(self.unet, cond, tuple(noise.shape[1:]), self.timesteps, self.alphas_cumprod,
-                                self.clip, noise=noise)
-        return self.policy.from_model_actions(self.policy.normalizer.unnormalize(ACTION_KEY, x0), pose)
+        cond = self.policy.condition(list(parts), state)[0]
+        if self.kind == "consistency":
+            x = consistency_sample(self.unet, cond, tuple(noise.shape[1:]), self.timesteps, self.alphas_cumprod,
+                                   self.clip, noise=noise)
+        else:
+            x = noise[0]
+            for t in self.timesteps:
+                tt = torch.full((x.shape[0],), t, dtype=torch.long, device=x.device)
+                x = ddim_step(x, self.unet(x, tt, cond), tt, tt - self.stride, self.alphas_cumprod, self.clip,
+                              rederive_eps=False)
+        return self.policy.from_model_actions(self.policy.normalizer.unnormalize(ACTION_KEY, x), state[POSE_KEY])
 
 
 def trace(module: nn.Module, inputs: tuple) -> torch.jit.ScriptModule | None:
@@ -219,12 +238,19 @@ class OrtModule:
         # recursively: a wrapper made here is "training", which would leave the policy so
         modes = [(m, m.training) for m in module.modules()]
         buf = io.BytesIO()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # the TorchScript-based exporter's deprecation and tracer notes
-            torch.onnx.export(_FlatArgs(module, self._layout), tuple(flat), buf, dynamo=False,
-                              input_names=names, opset_version=17, do_constant_folding=True)
-        for m, mode in modes:
-            m.training = mode
+        # Under no_grad, as when a sampler is compiled on first use, a transformer layer in
+        # eval mode takes PyTorch's fused fast path, an operator ONNX has no export for.
+        fastpath = torch.backends.mha.get_fastpath_enabled()
+        torch.backends.mha.set_fastpath_enabled(False)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # the TorchScript-based exporter's deprecation and tracer notes
+                torch.onnx.export(_FlatArgs(module, self._layout), tuple(flat), buf, dynamo=False,
+                                  input_names=names, opset_version=17, do_constant_folding=True)
+        finally:
+            torch.backends.mha.set_fastpath_enabled(fastpath)
+            for m, mode in modes:
+                m.training = mode
         options = ort.SessionOptions()
         options.intra_op_num_threads = threads or torch.get_num_threads()
         options.inter_op_num_threads = 1

@@ -94,6 +94,7 @@ class DiffusionPolicy(nn.Module):
         self._fast: dict[int, dict] = {}
         self._fast_unet: dict[int, nn.Module] = {}
         self._fast_backend: dict[int, str] = {}
+        self._fast_inputs: dict[int, tuple] = {}
 
     def enable_fast_inference(self, batch_size: int = 1, precision: str = "float32",
                               backend: str = "auto") -> None:
@@ -134,7 +135,8 @@ class DiffusionPolicy(nn.Module):
             state[GRIPPER_KEY] = torch.zeros(b, cfg.obs_horizon, 1, device=dev)
         traces["condition"] = fast.compile_module(fast.Conditioner(self), (state, *parts), backend)
         self._fast[b] = {name: t for name, t in traces.items() if t is not None}
-        self._fast_unet[b] = unet  # what a student's sampler traces are built around
+        self._fast_unet[b] = unet  # what the chunk samplers are built around
+        self._fast_inputs[b] = (state, parts)  # their example inputs
 
     def frame_shapes(self) -> dict[str, tuple[int, ...]]:
         """The per-frame observations the encoders read (frame_features), key -> shape."""
@@ -307,11 +309,17 @@ class DiffusionPolicy(nn.Module):
             raise ValueError(f"sampler must be one of {sorted(self.samplers)}, got {sampler!r}")
         if not 1 <= steps <= cfg.num_train_timesteps:
             raise ValueError(f"num_inference_steps must be in [1, {cfg.num_train_timesteps}], got {steps}")
-        cond = self._sampling_condition(obs, features)
         sch = self.samplers[sampler]
         sch.set_timesteps(steps)
-        x = torch.randn((cond.shape[0], cfg.action_horizon, cfg.action_dim), generator=generator,
-                        device=cond.device, dtype=cond.dtype)
+        b = obs[POSE_KEY].shape[0]
+        shape = (b, cfg.action_horizon, cfg.action_dim)
+        if sampler == "ddim":  # deterministic (eta 0): the starting noise is its only draw
+            stride = cfg.num_train_timesteps // steps
+            chunk = self._compiled_chunk(obs, features, "ddim", sch.timesteps.tolist(), stride, shape, 1, generator)
+            if chunk is not None:
+                return chunk
+        cond = self._sampling_condition(obs, features)
+        x = torch.randn(shape, generator=generator, device=cond.device, dtype=cond.dtype)
         unet = self._sampling_unet(x.shape[0])
         for t in sch.timesteps:
             eps = unet(x, t.expand(x.shape[0]).to(cond.device), cond)
@@ -323,37 +331,45 @@ class DiffusionPolicy(nn.Module):
         """A student's chunk in `steps` consistency steps (trantac.policy.consistency)."""
         cfg = self.config
         timesteps = consistency.sampling_timesteps(cfg.num_train_timesteps, cfg.distill_solver_steps, steps)
+        shape = (obs[POSE_KEY].shape[0], cfg.action_horizon, cfg.action_dim)
+        chunk = self._compiled_chunk(obs, features, "consistency", timesteps.tolist(), 0, shape, len(timesteps),
+                                     generator)
+        if chunk is not None:
+            return chunk
         cond = self._sampling_condition(obs, features)
-        b, alphas = cond.shape[0], self.samplers["ddim"].alphas_cumprod
-        shape = (b, cfg.action_horizon, cfg.action_dim)
-        sampler = None if self.training else self._student_sampler(b, timesteps)
-        if sampler is not None:
-            noise = torch.randn((len(timesteps), *shape), generator=generator, device=cond.device, dtype=cond.dtype)
-            return sampler(cond, noise, self._check(obs, POSE_KEY, (cfg.pose_dim,)))
-        x = consistency.consistency_sample(self._sampling_unet(b), cond, shape, timesteps, alphas, cfg.clip_sample,
-                                           generator)
+        x = consistency.consistency_sample(self._sampling_unet(shape[0]), cond, shape, timesteps,
+                                           self.samplers["ddim"].alphas_cumprod, cfg.clip_sample, generator)
         return self.from_model_actions(self.normalizer.unnormalize(ACTION_KEY, x), obs[POSE_KEY])
 
-    def _student_sampler(self, batch_size: int, timesteps):
-        """The compiled StudentSampler for these timesteps, compiled on first use where
-        enable_fast_inference ran for this batch size; None otherwise."""
+    def _compiled_chunk(self, obs: Batch, features: list[torch.Tensor] | None, kind: str, timesteps: list[int],
+                        stride: int, shape: tuple[int, int, int], draws: int,
+                        generator: torch.Generator | None) -> torch.Tensor | None:
+        """The chunk through the compiled ChunkSampler for these timesteps (trantac.policy.fast),
+        compiled on first use; None where enable_fast_inference did not run for this batch
+        size, or in training. `draws` noise draws of `shape`, in one call: the same numbers
+        as the eager samplers draw."""
         from trantac.policy import fast
 
-        traces = self._fast.get(batch_size)
+        b = shape[0]
+        traces = None if self.training else self._fast.get(b)
         if traces is None:
             return None
-        key = "consistency" + ",".join(str(int(t)) for t in timesteps)
+        cfg = self.config
+        key = f"{kind}:{','.join(map(str, timesteps))}"
         if key not in traces:
-            cfg = self.config
-            p = next(self.unet.parameters())
-            module = fast.StudentSampler(self, self._fast_unet[batch_size], timesteps,
-                                         self.samplers["ddim"].alphas_cumprod, cfg.clip_sample)
-            noise = torch.zeros(len(timesteps), batch_size, cfg.action_horizon, cfg.action_dim, device=p.device)
-            cond = torch.zeros(batch_size, self.global_cond_dim, device=p.device)
-            pose = torch.zeros(batch_size, cfg.obs_horizon, cfg.pose_dim, device=p.device)
-            pose[..., 3] = pose[..., 7] = 1.0
-            traces[key] = fast.compile_module(module, (cond, noise, pose), self._fast_backend[batch_size])
-        return traces[key]
+            state0, parts0 = self._fast_inputs[b]
+            module = fast.ChunkSampler(self, self._fast_unet[b], kind, timesteps,
+                                       self.samplers["ddim"].alphas_cumprod, cfg.clip_sample, stride)
+            noise0 = torch.zeros(draws, *shape, device=state0[POSE_KEY].device)
+            traces[key] = fast.compile_module(module, (state0, noise0, *parts0), self._fast_backend[b])
+        if features is None:
+            features = self.fast_frame_features(obs) if self.frame_shapes() else []
+        state = {POSE_KEY: self._check(obs, POSE_KEY, (cfg.pose_dim,))}  # the compiled graph does not check shapes
+        if cfg.gripper_state:
+            state[GRIPPER_KEY] = self._check(obs, GRIPPER_KEY, (1,))
+        device = state[POSE_KEY].device
+        noise = torch.randn((draws, *shape), generator=generator, device=device, dtype=torch.float32)
+        return traces[key](state, noise, *features)
 
     # ---------------------------------------------------------------- action frame
     def to_model_actions(self, action: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
