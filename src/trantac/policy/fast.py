@@ -256,7 +256,8 @@ class OrtModule:
         options.inter_op_num_threads = 1
         options.log_severity_level = 3
         self.session = ort.InferenceSession(buf.getvalue(), options, providers=["CPUExecutionProvider"])
-        # an input the graph does not read (a frame's unused key) is not among the session's
+        # an input the graph does not read (a frame's unused key) is not among the
+        # InferenceSession's inputs, so it is not fed
         used = {i.name for i in self.session.get_inputs()}
         self._feed = [(i, name) for i, name in enumerate(names) if name in used]
 

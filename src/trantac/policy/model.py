@@ -273,17 +273,22 @@ class DiffusionPolicy(nn.Module):
     def _sampling_condition(self, obs: Batch, features: list[torch.Tensor] | None) -> torch.Tensor:
         """The U-Net's condition for sampling, through the traces where they exist.
         features: the To frames' frame_features, when the caller kept them."""
-        cfg = self.config
         fast = {} if self.training else self._fast.get(obs[POSE_KEY].shape[0], {})
         if features is None:
             features = self.fast_frame_features(obs) if self.frame_shapes() else []
         fn = fast.get("condition")
         if fn is None:
             return self.condition(features, obs)[0]
-        state = {POSE_KEY: self._check(obs, POSE_KEY, (cfg.pose_dim,))}  # the trace does not check shapes
+        return fn(self._checked_state(obs), *features)
+
+    def _checked_state(self, obs: Batch) -> Batch:
+        """The proprioception a compiled graph reads, shape-checked here: a compiled graph
+        does not check shapes."""
+        cfg = self.config
+        state = {POSE_KEY: self._check(obs, POSE_KEY, (cfg.pose_dim,))}
         if cfg.gripper_state:
             state[GRIPPER_KEY] = self._check(obs, GRIPPER_KEY, (1,))
-        return fn(state, *features)
+        return state
 
     def _sampling_unet(self, batch_size: int):
         return self.unet if self.training else self._fast.get(batch_size, {}).get("unet", self.unet)
@@ -364,9 +369,7 @@ class DiffusionPolicy(nn.Module):
             traces[key] = fast.compile_module(module, (state0, noise0, *parts0), self._fast_backend[b])
         if features is None:
             features = self.fast_frame_features(obs) if self.frame_shapes() else []
-        state = {POSE_KEY: self._check(obs, POSE_KEY, (cfg.pose_dim,))}  # the compiled graph does not check shapes
-        if cfg.gripper_state:
-            state[GRIPPER_KEY] = self._check(obs, GRIPPER_KEY, (1,))
+        state = self._checked_state(obs)
         device = state[POSE_KEY].device
         noise = torch.randn((draws, *shape), generator=generator, device=device, dtype=torch.float32)
         return traces[key](state, noise, *features)
