@@ -36,6 +36,7 @@ POSE = "observation.state.ee_pose"
 WRENCH = "observation.state.wrench"
 GRIPPER = "observation.state.gripper"
 ACTION = "action"
+WAYPOINT = "target.waypoint_pos"
 
 
 @dataclass
@@ -68,7 +69,32 @@ class _Cached:
     gripper: np.ndarray  # (T, 1) float32 measured opening, m
     action: np.ndarray  # (T, 10) float32
     image: np.ndarray | None  # (T, 3, H, W) uint8
+    waypoint: np.ndarray | None = None  # (T, 3) float32 world position (see waypoint_positions)
     report: dict[str, TipReport] = field(default_factory=dict)
+
+
+def waypoint_positions(ee_pos: np.ndarray, gripper_command: np.ndarray) -> np.ndarray:
+    """(T, 3) for each frame the hand's position at the demonstration's next waypoint: the
+    next frame whose gripper command changes between open and closed (the grasp, a
+    release), or after the last such change the episode's last frame (the insertion).
+
+    The commands are split at the midpoint of the episode's range; an episode whose
+    command never changes has its last frame as the only waypoint. These are the labels of
+    the auxiliary waypoint loss (PolicyConfig.waypoint_aux_weight): they come from the
+    demonstration itself, as a recorded teleoperation has them too, not from the
+    simulator's ground truth."""
+    pos = np.asarray(ee_pos, dtype=np.float64)
+    cmd = np.asarray(gripper_command, dtype=np.float64).reshape(-1)
+    if len(pos) != len(cmd) or pos.ndim != 2 or pos.shape[1] != 3:
+        raise ValueError(f"need (T, 3) positions and (T,) commands, got {pos.shape} and {cmd.shape}")
+    T = len(cmd)
+    if T == 0:
+        return np.zeros((0, 3), np.float32)
+    closed = cmd < 0.5 * (cmd.min() + cmd.max()) if cmd.max() - cmd.min() > 1e-4 else np.zeros(T, bool)
+    events = np.flatnonzero(closed[1:] != closed[:-1]) + 1  # the first frame of each new command
+    marks = np.append(events, T - 1)
+    nxt = marks[np.searchsorted(marks, np.arange(T))]  # the first waypoint at or after each frame
+    return pos[nxt].astype(np.float32)
 
 
 def imu_window_ends(sample_t: np.ndarray, frame_t: np.ndarray) -> np.ndarray:
@@ -113,6 +139,9 @@ class WindowDataset:
     observation.state.gripper      (To, 1)      float32 measured opening, m
     action                         (Ta, 10)     float32
     action_is_pad                  (Ta,)        bool
+    target.waypoint_pos            (3,)         float32 world position (m) of the hand at
+                                                the demonstration's next waypoint
+                                                (waypoint_positions)
     episode_index, frame_index     ()           int64
     """
 
@@ -185,6 +214,7 @@ class WindowDataset:
             wrench=ep.frames["wrench"].astype(np.float32),
             gripper=ep.frames["gripper"].astype(np.float32).reshape(-1, 1), action=ep.frames["action"].astype(np.float32),
             image=img, report=report,
+            waypoint=waypoint_positions(ep.frames["ee_pos"], ep.frames["action"][:, -1]),
         )
 
     def __len__(self) -> int:
@@ -215,6 +245,7 @@ class WindowDataset:
         out[GRIPPER] = e.gripper[frames]
         out[ACTION] = e.action[np.minimum(steps, T - 1)]
         out["action_is_pad"] = steps > T - 1
+        out[WAYPOINT] = e.waypoint[k]
         out["episode_index"] = np.int64(e.index)
         out["frame_index"] = np.int64(k)
         return out

@@ -29,6 +29,7 @@ POSE_KEY = "observation.state.ee_pose"
 WRENCH_KEY = "observation.state.wrench"
 GRIPPER_KEY = "observation.state.gripper"
 ACTION_KEY = "action"
+WAYPOINT_KEY = "target.waypoint_pos"  # a training label, never observed at run time
 
 VARIANTS = {
     "trantac": {"vision": True, "imu": True, "force": False},
@@ -137,6 +138,17 @@ class PolicyConfig:
     # demonstrated actions, so it needs nothing beyond the dataset's samples.
     touch_aux_weight: float = 1.0
     touch_aux_threshold: float = 0.5e-3
+    # Auxiliary waypoint loss (0: off; camera variants): a small head on the latest
+    # camera frame's features regresses where the demonstration's hand is at its next
+    # waypoint (the grasp; after it, the insertion's end: trantac.data.windows.
+    # waypoint_positions) relative to the latest position, in the latest end-effector
+    # frame, as a Huber loss in units of `waypoint_aux_scale` m. Where the task starts
+    # with a reach, the diffusion loss alone barely trains the camera to find the part:
+    # the reach is ~2 s of a ~25 s demonstration, and a usb vision policy's planned
+    # sideways move at a still start pointed the same way whatever the scene. The
+    # label is dense (every frame has one) and comes from the demonstrations.
+    waypoint_aux_weight: float = 0.0
+    waypoint_aux_scale: float = 0.01
     # Vision encoder: "resnet18" (GroupNorm, loads torchvision weights) or "small".
     vision_backbone: str = "small"
     vision_dim: int = 64  # per-frame feature (paper: 512)
@@ -219,6 +231,8 @@ class PolicyConfig:
                              f"that many, got num_inference_steps={self.num_inference_steps}")
         if self.touch_aux_weight < 0 or self.touch_aux_threshold <= 0:
             raise ValueError("touch_aux_weight must be >= 0 and touch_aux_threshold > 0")
+        if self.waypoint_aux_weight < 0 or self.waypoint_aux_scale <= 0:
+            raise ValueError("waypoint_aux_weight must be >= 0 and waypoint_aux_scale > 0")
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
 
@@ -239,6 +253,12 @@ class PolicyConfig:
     @property
     def uses_force(self) -> bool:
         return VARIANTS[self.variant]["force"]
+
+    @property
+    def has_waypoint_head(self) -> bool:
+        """Whether the policy trains the auxiliary waypoint head (a camera variant with
+        waypoint_aux_weight > 0); its samples then need WAYPOINT_KEY."""
+        return self.uses_vision and self.waypoint_aux_weight > 0
 
     @property
     def observation_keys(self) -> tuple[str, ...]:
@@ -325,4 +345,4 @@ def make_config(variant: str, preset: str = "cpu", grasping: bool = False, **ove
 
 
 __all__ = ["PolicyConfig", "make_config", "GRASPING_CHANGES", "VARIANTS", "PRESETS", "SAMPLERS", "IMU_KEYS",
-           "IMAGE_KEY", "POSE_KEY", "WRENCH_KEY", "GRIPPER_KEY", "ACTION_KEY"]
+           "IMAGE_KEY", "POSE_KEY", "WRENCH_KEY", "GRIPPER_KEY", "ACTION_KEY", "WAYPOINT_KEY"]

@@ -24,7 +24,8 @@ from diffusers import DDIMScheduler, DDPMScheduler
 from torch import nn
 
 from trantac.policy import consistency
-from trantac.policy.config import ACTION_KEY, GRIPPER_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WRENCH_KEY, PolicyConfig
+from trantac.policy.config import (ACTION_KEY, GRIPPER_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WAYPOINT_KEY, WRENCH_KEY,
+                                   PolicyConfig)
 from trantac.policy.encoders import FusionTransformer, ForceEncoder, IMUEncoder
 from trantac.policy.normalize import Normalizer
 from trantac.policy.unet import ConditionalUnet1D
@@ -82,6 +83,8 @@ class DiffusionPolicy(nn.Module):
         if cfg.uses_imu and cfg.touch_aux_weight > 0:  # see PolicyConfig.touch_aux_weight
             n_in = cfg.obs_horizon * len(IMU_KEYS) * cfg.imu_dim
             self.touch_head = nn.Sequential(nn.Linear(n_in, 128), nn.Mish(), nn.Linear(128, len(TOUCH_CLASSES)))
+        if cfg.has_waypoint_head:  # see PolicyConfig.waypoint_aux_weight
+            self.waypoint_head = nn.Sequential(nn.Linear(cfg.vision_dim, 128), nn.Mish(), nn.Linear(128, 3))
         self.unet = ConditionalUnet1D(cfg.action_dim, self.global_cond_dim, cfg.down_dims,
                                       cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim)
         sched = dict(num_train_timesteps=cfg.num_train_timesteps, beta_schedule=cfg.beta_schedule,
@@ -193,6 +196,19 @@ class DiffusionPolicy(nn.Module):
         label = 1 + 2 * axis + neg.long()
         return torch.where(lat.abs().amax(dim=1) < self.config.touch_aux_threshold, torch.zeros_like(label), label)
 
+    def waypoint_offsets(self, obs: Batch, parts: list[torch.Tensor] | None = None) -> torch.Tensor:
+        """(B, 3) the waypoint head's estimate (m) of the next waypoint relative to the
+        latest end-effector position, in its frame (needs waypoint_aux_weight > 0)."""
+        if not hasattr(self, "waypoint_head"):
+            raise ValueError("this policy has no waypoint head (PolicyConfig.waypoint_aux_weight is 0)")
+        feat = (parts if parts is not None else self.frame_features(obs))[0][:, -1, 0]
+        return self.waypoint_head(feat) * self.config.waypoint_aux_scale
+
+    def waypoint_targets(self, waypoint: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+        """(B, 3) world waypoint positions -> relative to the latest position, in its frame."""
+        d = waypoint - pose[:, -1, :3]
+        return torch.einsum("bij,bi->bj", rot6d_to_mat(pose[:, -1, 3:9]).to(d.dtype), d)
+
     def _encode(self, obs: Batch) -> tuple[torch.Tensor, torch.Tensor | None]:
         """-> (FiLM condition (B, G), IMU tokens (B, To, 2 tips, imu_dim) or None)."""
         return self.condition(self.frame_features(obs), obs)
@@ -252,7 +268,8 @@ class DiffusionPolicy(nn.Module):
         if tuple(action.shape[1:]) != (cfg.action_horizon, cfg.action_dim):
             raise ValueError(f"action must be (B, {cfg.action_horizon}, {cfg.action_dim}), got {tuple(action.shape)}")
         a0 = self.normalizer.normalize(ACTION_KEY, self.to_model_actions(action, batch[POSE_KEY]))
-        cond, imu_tok = self._encode(batch)
+        parts = self.frame_features(batch)
+        cond, imu_tok = self.condition(parts, batch)
         if noise is None:
             noise = torch.randn_like(a0)
         if timesteps is None:
@@ -263,6 +280,14 @@ class DiffusionPolicy(nn.Module):
         if hasattr(self, "touch_head"):
             labels = self.touch_labels(action, batch[POSE_KEY].float())
             loss = loss + cfg.touch_aux_weight * F.cross_entropy(self.touch_head(imu_tok.flatten(1)), labels)
+        if hasattr(self, "waypoint_head"):
+            if WAYPOINT_KEY not in batch:
+                raise KeyError(f"a policy with a waypoint head trains on samples with {WAYPOINT_KEY!r} "
+                               f"(trantac.data.WindowDataset has it)")
+            s = cfg.waypoint_aux_scale
+            target = self.waypoint_targets(batch[WAYPOINT_KEY].float(), batch[POSE_KEY].float()) / s
+            pred = self.waypoint_offsets(batch, parts) / s
+            loss = loss + cfg.waypoint_aux_weight * F.smooth_l1_loss(pred, target, beta=0.1)
         return loss
 
     def compute_loss(self, batch: Batch, noise: torch.Tensor | None = None,

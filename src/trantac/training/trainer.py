@@ -19,7 +19,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from trantac.policy.config import ACTION_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, PolicyConfig
+from trantac.policy.config import ACTION_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WAYPOINT_KEY, PolicyConfig
 from trantac.policy.model import DiffusionPolicy, count_parameters
 from trantac.policy.policy_dir import save_pretrained
 from trantac.provenance import provenance
@@ -73,7 +73,8 @@ class Trainer:
                              f"{self.world} processes")
         self.local_batch = train_config.batch_size // self.world
 
-        keys = (*policy_config.observation_keys, ACTION_KEY)
+        keys = (*policy_config.observation_keys, ACTION_KEY,
+                *((WAYPOINT_KEY,) if policy_config.has_waypoint_head else ()))
         if train_config.symmetry != "off" and not mirrorable(policy_config):
             raise ValueError(f"symmetry augmentation mirrors IMU, pose and actions only; the "
                              f"{policy_config.variant!r} variant reads the camera or the wrench")
@@ -125,7 +126,12 @@ class Trainer:
                 "observation.state.gripper": (1,)}
         for key in self.cache.keys:
             got = self.cache.shape(key)
-            exp = (c.action_horizon, c.action_dim) if key == ACTION_KEY else (c.obs_horizon, *want[key])
+            if key == WAYPOINT_KEY:
+                exp = (3,)
+            elif key == ACTION_KEY:
+                exp = (c.action_horizon, c.action_dim)
+            else:
+                exp = (c.obs_horizon, *want[key])
             if got != tuple(exp):
                 raise ValueError(f"dataset {key} samples are {got}, the policy config expects {tuple(exp)}")
 
