@@ -40,11 +40,19 @@ def test_compiled_chunks_equal_eager_ones(variant, kw, student, backend):
     obs = _obs(pol.config)
     steps = 2 if student else 3
     eager = _chunk(pol, obs, steps)
+    eager_ddpm = None if student else _chunk(pol, obs, steps, sampler="ddpm")
     pol.enable_fast_inference(1, backend=backend)
-    assert pol._fast_backend[1] == backend and {"unet", "condition"} <= set(pol._fast[1])
+    assert pol._fast_backend[1] == backend
+    assert ("frames" in pol._fast[1]) == bool(pol.frame_shapes())
     compiled = _chunk(pol, obs, steps)
-    # the whole chunk after the frame encoders is one compiled sampler graph
+    # the whole chunk after the frame encoders is one compiled sampler graph; the
+    # standalone U-Net and conditioning wait until a sampler without one needs them
     assert {k.split(":")[0] for k in pol._fast[1]} >= {"consistency" if student else "ddim"}
+    assert not {"unet", "condition"} & set(pol._fast[1])
+    if not student:
+        ddpm = _chunk(pol, obs, steps, sampler="ddpm")
+        assert {"unet", "condition"} <= set(pol._fast[1])
+        torch.testing.assert_close(ddpm, eager_ddpm, rtol=0, atol=1e-5)
     if backend == "onnxruntime":
         assert all(isinstance(m, OrtModule) for m in pol._fast[1].values())
     assert not any(m.training for m in pol.modules())  # exporting left the policy in eval mode

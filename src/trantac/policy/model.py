@@ -98,6 +98,7 @@ class DiffusionPolicy(nn.Module):
         self._fast_unet: dict[int, nn.Module] = {}
         self._fast_backend: dict[int, str] = {}
         self._fast_inputs: dict[int, tuple] = {}
+        self._fast_recipes: dict[int, dict] = {}
 
     def enable_fast_inference(self, batch_size: int = 1, precision: str = "float32",
                               backend: str = "auto") -> None:
@@ -124,7 +125,7 @@ class DiffusionPolicy(nn.Module):
         x = torch.zeros(b, cfg.action_horizon, cfg.action_dim, device=dev)
         k = torch.zeros(b, dtype=torch.long, device=dev)
         cond = torch.zeros(b, self.global_cond_dim, device=dev)
-        traces = {"unet": fast.compile_module(unet, (x, k, cond), backend)}
+        traces = {}
         frame = {key: torch.zeros(b, 1, *shape, device=dev) for key, shape in self.frame_shapes().items()}
         parts: list[torch.Tensor] = []
         if frame:
@@ -136,8 +137,13 @@ class DiffusionPolicy(nn.Module):
         state[POSE_KEY][..., 3] = state[POSE_KEY][..., 7] = 1.0  # a valid rotation (identity)
         if cfg.gripper_state:
             state[GRIPPER_KEY] = torch.zeros(b, cfg.obs_horizon, 1, device=dev)
-        traces["condition"] = fast.compile_module(fast.Conditioner(self), (state, *parts), backend)
         self._fast[b] = {name: t for name, t in traces.items() if t is not None}
+        # The standalone U-Net and conditioning serve only the samplers without a chunk
+        # graph (DDPM): compiled on first use (_fast_graph), since each export costs
+        # seconds at every runner start.
+        self._fast_recipes[b] = {
+            "unet": lambda: fast.compile_module(unet, (x, k, cond), backend),
+            "condition": lambda: fast.compile_module(fast.Conditioner(self), (state, *parts), backend)}
         self._fast_unet[b] = unet  # what the chunk samplers are built around
         self._fast_inputs[b] = (state, parts)  # their example inputs
 
@@ -298,10 +304,9 @@ class DiffusionPolicy(nn.Module):
     def _sampling_condition(self, obs: Batch, features: list[torch.Tensor] | None) -> torch.Tensor:
         """The U-Net's condition for sampling, through the traces where they exist.
         features: the To frames' frame_features, when the caller kept them."""
-        fast = {} if self.training else self._fast.get(obs[POSE_KEY].shape[0], {})
         if features is None:
             features = self.fast_frame_features(obs) if self.frame_shapes() else []
-        fn = fast.get("condition")
+        fn = self._fast_graph(obs[POSE_KEY].shape[0], "condition")
         if fn is None:
             return self.condition(features, obs)[0]
         return fn(self._checked_state(obs), *features)
@@ -316,7 +321,21 @@ class DiffusionPolicy(nn.Module):
         return state
 
     def _sampling_unet(self, batch_size: int):
-        return self.unet if self.training else self._fast.get(batch_size, {}).get("unet", self.unet)
+        fn = self._fast_graph(batch_size, "unet")
+        return self.unet if fn is None else fn
+
+    def _fast_graph(self, batch_size: int, name: str):
+        """The compiled `name` graph for this batch size, compiled now if it is not yet;
+        None in training or where enable_fast_inference did not run (or could not compile it)."""
+        traces = None if self.training else self._fast.get(batch_size)
+        if traces is None:
+            return None
+        recipe = self._fast_recipes.get(batch_size, {}).pop(name, None)
+        if recipe is not None:
+            compiled = recipe()
+            if compiled is not None:
+                traces[name] = compiled
+        return traces.get(name)
 
     @torch.no_grad()
     def generate_actions(self, obs: Batch, sampler: str | None = None,
