@@ -12,12 +12,13 @@ pytest.importorskip("trantac.training")
 
 def test_demo_control_evaluated_beside_training(tmp_path, monkeypatch):
     monkeypatch.setenv("OMP_NUM_THREADS", "1")
-    from trantac.evaluation.pipeline import DemoConfig, run_demo
+    from trantac.evaluation.pipeline import QUICK_POLICY, DemoConfig, run_demo
     from trantac.evaluation.protocol import Exp2Config
 
     exp2 = Exp2Config(objects=("prism40",), deltas_mm=(1.0,), directions=("+x", "-y"), rollouts_per_cell=1,
                       max_duration_s=1.0)
-    cfg = DemoConfig(episodes=2, train_steps=20, exp2=exp2, controls="all", workers=2)
+    cfg = DemoConfig(episodes=2, train_steps=20, train_batch_size=16, exp2=exp2, controls="all", workers=2,
+                     policy_overrides=QUICK_POLICY)
     lines = []
     res = run_demo(tmp_path, cfg, progress=False, echo=lines.append)
     assert list(res["runs"]) == ["tactile", "imu_zeroed", "proprio"]

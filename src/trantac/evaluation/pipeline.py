@@ -24,6 +24,7 @@ from trantac.evaluation.protocol import OBJECTS, Exp2Config
 from trantac.evaluation.report import write_json
 from trantac.evaluation.run import EvalRun, combine, evaluate_run, evaluate_runs
 from trantac.runtime import LoopConfig
+from trantac.sensing.timing import IMU_WINDOW
 
 # Experiment 2 goals, success in %: at least this on the trained prism40 and as the mean
 # over the unseen objects (the paper's tactile-only policy: 87.5 % and ~70 %), at most this
@@ -35,11 +36,13 @@ GOALS = {"trained_min": 90.0, "unseen_min": 75.0, "controls_max": 35.0}
 class DemoConfig:
     episodes: int = 40  # the paper's 40 demonstrations, 10 per slot edge
     train_steps: int | None = None  # None: the cpu preset's default
+    train_batch_size: int | None = None  # None: the cpu preset's default
     exp2: Exp2Config = dataclasses.field(default_factory=Exp2Config)
     controls: str = "zeroed"  # "none", "zeroed" (IMU zeroed at test time), "all" (+ proprio policy)
     control_exp2: Exp2Config | None = None  # protocol of the controls (default: exp2's)
     workers: int = 2
     seed: int = 0
+    policy_overrides: dict = dataclasses.field(default_factory=dict)  # PolicyConfig fields over the cpu preset
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -50,14 +53,20 @@ class DemoConfig:
             raise ValueError("workers must be >= 1")
 
 
+# The quick run's policy: the cpu preset with a one-frame IMU window.
+QUICK_POLICY = dict(imu_window=IMU_WINDOW, imu_patch=20)
+
+
 def quick_config() -> DemoConfig:
     """A few minutes: 8 demos, a short training, 4 + 4 rollouts. Numbers are not meaningful;
     it shows (and CI checks) that the chain runs end to end."""
     exp2 = Exp2Config(objects=("prism40",), deltas_mm=(1.0,), rollouts_per_cell=1, max_duration_s=3.0)
     # 400 steps: a policy trained for fewer (250 with the touch loss and the mirror
     # augmentation) does not yet descend to the board within the 3 s rollouts, so the
-    # chain past the touch would not be exercised
-    return DemoConfig(episodes=8, train_steps=400, exp2=exp2, controls="zeroed", workers=1)
+    # chain past the touch would not be exercised. A one-frame IMU window and a batch of
+    # 16: each step costs half of the cpu preset's (five-frame window, batch 64).
+    return DemoConfig(episodes=8, train_steps=400, train_batch_size=16, exp2=exp2, controls="zeroed",
+                      workers=1, policy_overrides=QUICK_POLICY)
 
 
 def full_config(workers: int = 2, controls: str = "all") -> DemoConfig:
@@ -92,28 +101,29 @@ def collect_stage(path: Path, n: int, seed: int, progress: bool) -> dict:
     return stats
 
 
-def train_stage(data: Path, out: Path, variant: str, steps: int | None, seed: int, progress: bool) -> Path:
+def train_stage(data: Path, out: Path, variant: str, settings: dict, seed: int, overrides: dict,
+                progress: bool) -> Path:
+    """Train one variant at the cpu preset with `overrides` (PolicyConfig fields) and
+    `settings` (TrainConfig fields) over it."""
     from trantac.data import WindowDataset
     from trantac.policy.config import make_config
     from trantac.training import TrainConfig, Trainer, preset_settings
 
-    pcfg = make_config(variant, "cpu")
+    pcfg = make_config(variant, "cpu", **overrides)
     ds = WindowDataset.for_policy(data, pcfg, images=False)
-    tset = preset_settings("cpu", pcfg)
-    if steps is not None:
-        tset["steps"] = steps
+    tset = {**preset_settings("cpu", pcfg), **settings}
     tcfg = TrainConfig(seed=seed, progress=progress, **tset)
     return Trainer(pcfg, tcfg, ds, out).train()
 
 
-def control_stage(data: Path, out: Path, variant: str, steps: int | None, seed: int, progress: bool,
-                  exp2: Exp2Config, exp2_dir: Path) -> tuple[Path, dict, dict, str, dict]:
+def control_stage(data: Path, out: Path, variant: str, settings: dict, seed: int, overrides: dict,
+                  progress: bool, exp2: Exp2Config, exp2_dir: Path) -> tuple[Path, dict, dict, str, dict]:
     """Train a control policy, then run its Experiment 2 with one worker (in a worker
     process beside the tactile training); returns (path, summary, meta, table, times)."""
     from trantac.evaluation.exp2 import PretrainedPolicy
 
     t = time.perf_counter()
-    path = train_stage(data, out, variant, steps, seed, progress)
+    path = train_stage(data, out, variant, settings, seed, overrides, progress)
     t_train = time.perf_counter() - t
     summary, meta, table = evaluate_run(EvalRun(variant, PretrainedPolicy(str(path)), exp2), exp2_dir, 1, False)
     return path, summary, meta, table, {f"{variant}_train_s": t_train, f"{variant}_exp2_s": time.perf_counter() - t - t_train}
@@ -147,7 +157,9 @@ def run_demo(out_dir: str | Path, cfg: DemoConfig, progress: bool = True, echo=p
         echo("      and the proprio control (ee pose only, no touch)" +
              (" beside it, then the control's Experiment 2 on that core" if parallel else " after it"))
     # two progress bars from two processes would overwrite each other: the control's is off
-    args = {v: (out / "demos.zarr", out / v, v, cfg.train_steps, cfg.seed, progress and (v == "tactile" or not parallel))
+    settings = {k: v for k, v in (("steps", cfg.train_steps), ("batch_size", cfg.train_batch_size)) if v is not None}
+    args = {v: (out / "demos.zarr", out / v, v, settings, cfg.seed, dict(cfg.policy_overrides),
+                progress and (v == "tactile" or not parallel))
             for v in variants}
     stages = _train_beside_then_evaluate if parallel else _train_then_evaluate
     done, t = stages(cfg, out, args, progress, echo, times)
