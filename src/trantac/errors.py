@@ -11,3 +11,11 @@ from __future__ import annotations
 
 class UserError(Exception):
     """Bad input: a missing file, an unknown name, a refused checkpoint. One line."""
+
+
+def message_of(exc: BaseException) -> str:
+    """An exception's one-line message: a KeyError's own text without the quotes that
+    str() puts around it, any other exception's str()."""
+    if isinstance(exc, KeyError) and len(exc.args) == 1:
+        return str(exc.args[0])
+    return str(exc)

@@ -89,3 +89,18 @@ def test_distill_writes_a_student_that_inherits_the_teacher(store, tmp_path, cap
     assert _train(store, tmp_path / "s2", "--distill", str(tmp_path / "missing")) == 2
     assert _train(store, tmp_path / "s3", "--distill", str(out)) == 2  # a student is no teacher
     assert "error:" in capsys.readouterr().err
+
+
+def test_train_set_overrides_training_fields_and_a_waypoint_head_trains(store, tmp_path, capsys):
+    out = tmp_path / "aug"
+    assert _train(store, out, "--policy", "vision", "--set", "waypoint_aux_weight=1.0",
+                  "--train-set", "image_color=0.3", "--train-set", "image_jitter=0.4") == 0
+    log = json.loads((out / "train_log.json").read_text())
+    assert (log["train_config"]["image_color"], log["train_config"]["image_jitter"]) == (0.3, 0.4)
+    assert hasattr(PolicyRunner.from_pretrained(out).policy, "waypoint_head")
+    assert _train(store, tmp_path / "bad1", "--policy", "vision", "--train-set", "no_such=1") == 2
+    assert "TrainConfig has no field 'no_such'" in capsys.readouterr().err
+    assert _train(store, tmp_path / "bad2", "--policy", "vision", "--train-set", "seed=3") == 2
+    assert "--seed" in capsys.readouterr().err
+    assert _train(store, tmp_path / "bad3", "--policy", "vision", "--train-set", "image_color=1.5") == 2
+    assert "image_color" in capsys.readouterr().err

@@ -36,3 +36,15 @@ def test_colour_factors_stay_in_range_and_keep_a_grey_image_grey():
     assert out.min() >= 0 and out.max() <= 1
     torch.testing.assert_close(out[:, :, 0], out[:, :, 1])  # saturation does nothing to grey
     assert not torch.allclose(out, grey)
+
+
+def test_a_colour_cast_scales_each_channel_of_every_frame_alike():
+    from trantac.training.image_aug import cast_color, color_gains
+
+    img = _img() * 0.5
+    gains = color_gains(3, 0.3, torch.Generator().manual_seed(1))
+    assert gains.shape == (3, 3) and bool(((gains >= 0.7) & (gains <= 1.3)).all())
+    out = cast_color(img, gains)
+    torch.testing.assert_close(out, img * gains[:, None, :, None, None])
+    assert torch.equal(cast_color(img, torch.ones(3, 3)), img)
+    assert float(cast_color(torch.ones(1, 1, 3, 2, 2), torch.full((1, 3), 1.3)).max()) == 1.0  # clipped

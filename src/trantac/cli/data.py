@@ -8,7 +8,7 @@ import json
 import sys
 
 from trantac.cli.inputs import intact_episode, open_store
-from trantac.errors import UserError
+from trantac.errors import UserError, message_of
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -102,7 +102,7 @@ def _export(args) -> int:
         config = LeRobotExportConfig(video=VideoSpec(codec=args.codec, crf=args.crf))
         summary = export_lerobot(args.store, args.out, config, episodes=args.episodes)
     except (MissingExtraError, FileNotFoundError, FileExistsError, KeyError, ValueError) as exc:
-        raise UserError(str(exc).strip("'")) from None
+        raise UserError(message_of(exc)) from None
     print(f"{summary.out}: LeRobot v3.0 dataset, {summary.episodes} episode(s), {summary.frames} frames, "
           f"{len(summary.tasks)} task(s), {len(summary.files)} files")
     return 0

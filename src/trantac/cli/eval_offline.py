@@ -42,7 +42,7 @@ def run_offline_cli(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
-    from trantac.errors import UserError
+    from trantac.errors import UserError, message_of
     from trantac.data import WindowDataset
     from trantac.evaluation.offline import plot_episode, replay_episodes, summarize
     from trantac.policy import PolicyRunner
@@ -55,7 +55,7 @@ def run_offline_cli(args: argparse.Namespace) -> int:
                                       images=runner.config.uses_vision)
         eps = replay_episodes(runner, ds, lead=args.lead, progress=not args.quiet)
     except (FileNotFoundError, KeyError, ValueError) as exc:
-        raise UserError(str(exc).strip("'")) from None
+        raise UserError(message_of(exc)) from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(eps)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from trantac.errors import UserError
+from trantac.errors import UserError, message_of
 from trantac.policy.config import PRESETS, VARIANTS
 
 
@@ -48,6 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--set", dest="config_set", action="append", default=[], metavar="FIELD=VALUE",
                    help="any PolicyConfig field over the preset, VALUE in JSON (repeatable), e.g. "
                         "--set vision_downsample=3 --set vision_keypoints=32")
+    p.add_argument("--train-set", dest="train_set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="any TrainConfig field over the preset's settings, VALUE in JSON (repeatable), e.g. "
+                        "--train-set image_jitter=0.3 --train-set image_color=0.4")
     p.add_argument("--distill", metavar="TEACHER_DIR",
                    help="distil a consistency student from this trained policy directory (--policy, --preset "
                         "and the network options come from the teacher)")
@@ -99,29 +102,31 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 3
     except (FileNotFoundError, KeyError, ValueError, ResumeMismatchError) as exc:
-        raise UserError(str(exc).strip("'")) from None
+        raise UserError(message_of(exc)) from None
     if trainer.is_main:
         print(f"policy written to {out} (loss curve {Path(out) / 'loss.png'})")
     return 0
 
 
-def _config_settings(items: list[str]) -> dict:
-    """--set FIELD=VALUE items -> PolicyConfig overrides; VALUE is JSON (a bare word is a
-    string). Unknown fields are refused here rather than deep in the config."""
+def _config_settings(items: list[str], cls=None, option: str = "--set") -> dict:
+    """--set FIELD=VALUE items -> overrides of `cls`'s fields (default PolicyConfig); VALUE
+    is JSON (a bare word is a string). Unknown fields are refused here rather than deep in
+    the config."""
     import dataclasses
     import json
 
     from trantac.policy.config import PolicyConfig
 
-    fields = {f.name for f in dataclasses.fields(PolicyConfig)}
+    cls = cls or PolicyConfig
+    fields = {f.name for f in dataclasses.fields(cls)}
     out = {}
     for item in items:
         name, sep, raw = item.partition("=")
         name = name.strip().replace("-", "_")
         if not sep or not name:
-            raise ValueError(f"--set takes FIELD=VALUE, got {item!r}")
+            raise ValueError(f"{option} takes FIELD=VALUE, got {item!r}")
         if name not in fields:
-            raise ValueError(f"--set: PolicyConfig has no field {name!r}")
+            raise ValueError(f"{option}: {cls.__name__} has no field {name!r}")
         try:
             value = json.loads(raw)
         except json.JSONDecodeError:
@@ -134,7 +139,12 @@ def _train_config(args: argparse.Namespace, settings: dict):
     """The preset's (or the distillation's) training settings with the command line's overrides."""
     from trantac.training import TrainConfig
 
-    settings = dict(settings)
+    extra = _config_settings(args.train_set, TrainConfig, "--train-set")
+    flagged = sorted(set(extra) & {"seed", "num_threads", "checkpoint_every", "progress"})
+    if flagged:
+        raise ValueError(f"--train-set: {flagged} have their own options (--seed, --threads, "
+                         f"--checkpoint-every, --quiet)")
+    settings = {**settings, **extra}
     for name, value in (("steps", args.steps), ("batch_size", args.batch_size), ("lr", args.lr),
                         ("imu_tilt_mix", args.imu_tilt_mix)):
         if value is not None:

@@ -77,6 +77,11 @@ class TrainConfig:
     # frames, against 48 % without, after the cpu preset's 6000 steps.
     image_shift: int = 0
     image_jitter: float = 0.0
+    # Colour cast (trantac.training.image_aug.color_gains): each sample's red, green and
+    # blue scaled by their own factors in [1 - image_color, 1 + image_color]; 0: off. The
+    # simulated scenes draw the table, part and hub colours and the light per episode, and
+    # a cast the size of that spread makes an episode's colours useless as its key.
+    image_color: float = 0.0
 
     def __post_init__(self) -> None:
         self.betas = tuple(float(b) for b in self.betas)
@@ -88,6 +93,8 @@ class TrainConfig:
             raise ValueError(f"imu_gain_range must be 0 < low <= high, got {self.imu_gain_range}")
         if not 0.0 <= self.imu_tilt_mix < 1.0:
             raise ValueError(f"imu_tilt_mix must be in [0, 1) (at 1 x and y touches look alike), got {self.imu_tilt_mix}")
+        if not 0.0 <= self.image_color < 1.0:
+            raise ValueError(f"image_color must be in [0, 1), got {self.image_color}")
         if self.image_shift < 0 or not 0.0 <= self.image_jitter < 1.0:
             raise ValueError(f"need image_shift >= 0 and image_jitter in [0, 1), got {self.image_shift}, "
                              f"{self.image_jitter}")

@@ -31,6 +31,23 @@ def draw_augmentation(n: int, shift: int, jitter: float,
     return offsets, factors
 
 
+def color_gains(n: int, amount: float, generator: torch.Generator) -> torch.Tensor:
+    """Per sample (n, 3): red, green and blue factors in [1 - amount, 1 + amount]."""
+    if not 0 <= amount < 1:
+        raise ValueError(f"need 0 <= amount < 1, got {amount}")
+    return 1.0 + amount * (2.0 * torch.rand(n, 3, generator=generator) - 1.0)
+
+
+def cast_color(img: torch.Tensor, gains: torch.Tensor) -> torch.Tensor:
+    """(B, To, 3, H, W) in [0, 1] -> the same, each sample's channels scaled by its gains
+    (B, 3) and clipped to [0, 1]."""
+    if img.ndim != 5 or img.shape[2] != 3 or gains.shape != (img.shape[0], 3):
+        raise ValueError(f"need images (B, To, 3, H, W) and gains (B, 3), got {tuple(img.shape)}, "
+                         f"{tuple(gains.shape)}")
+    g = gains.to(img.device, img.dtype).view(img.shape[0], 1, 3, 1, 1)
+    return (img * g).clamp(0.0, 1.0)
+
+
 def augment_images(img: torch.Tensor, shift: int, offsets: torch.Tensor, factors: torch.Tensor) -> torch.Tensor:
     """(B, To, 3, H, W) in [0, 1] -> the same shape: each sample's frames padded by `shift`
     px (the border replicated) and cropped back at its offset, then its saturation,

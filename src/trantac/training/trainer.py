@@ -28,7 +28,7 @@ from trantac.training.resume_state import latest_checkpoint, load_checkpoint, op
 from trantac.training.config import SYMMETRIES, TrainConfig
 from trantac.training.data import StepSampler, TensorCache, WindowDatasetLike
 from trantac.training.ema import EMA
-from trantac.training.image_aug import augment_images, draw_augmentation
+from trantac.training.image_aug import augment_images, cast_color, color_gains, draw_augmentation
 from trantac.training.symmetry import mirror_batch, mirrorable
 from trantac.training.tilt_mix import mix_tilt_axes, touch_axis_mask
 
@@ -229,11 +229,15 @@ class Trainer:
     def _augment_images(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> None:
         """Shift and colour-jitter each sample's camera frames (TrainConfig.image_shift,
         image_jitter), drawn for the global batch from (seed, step) as the IMU's are."""
-        if IMAGE_KEY not in batch or not (self.tcfg.image_shift or self.tcfg.image_jitter):
+        if IMAGE_KEY not in batch:
             return
-        g = torch.Generator().manual_seed(self.tcfg.seed * 49_979_687 + step + 1)
-        offsets, factors = draw_augmentation(n, self.tcfg.image_shift, self.tcfg.image_jitter, g)
-        batch[IMAGE_KEY] = augment_images(batch[IMAGE_KEY], self.tcfg.image_shift, offsets[sl], factors[sl])
+        if self.tcfg.image_shift or self.tcfg.image_jitter:
+            g = torch.Generator().manual_seed(self.tcfg.seed * 49_979_687 + step + 1)
+            offsets, factors = draw_augmentation(n, self.tcfg.image_shift, self.tcfg.image_jitter, g)
+            batch[IMAGE_KEY] = augment_images(batch[IMAGE_KEY], self.tcfg.image_shift, offsets[sl], factors[sl])
+        if self.tcfg.image_color:
+            g = torch.Generator().manual_seed(self.tcfg.seed * 67_867_967 + step + 1)
+            batch[IMAGE_KEY] = cast_color(batch[IMAGE_KEY], color_gains(n, self.tcfg.image_color, g)[sl])
 
     def train_step(self) -> float:
         step = self.step
@@ -302,5 +306,5 @@ class Trainer:
                "train_seconds": round(self.train_seconds, 2),
                "samples_per_second": round(done * self.tcfg.batch_size / max(self.train_seconds, 1e-9), 1),
                "parameters": count_parameters(self.policy), "world_size": self.world,
-               "losses": self.losses, **provenance()}
+               "train_config": self.tcfg.to_dict(), "losses": self.losses, **provenance()}
         (self.out / "train_log.json").write_text(json.dumps(log) + "\n")
