@@ -145,7 +145,8 @@ def test_bench_path_end_to_end_on_faked_vendors_and_an_emulated_imu_stream(tmp_p
     policy = PolicyRunner.from_pretrained(save_tiny_policy(tmp_path / "p", "trantac"), num_inference_steps=2)
     cfg = DeployConfig(robot="flexiv", camera="realsense", tactile="stream", robot_serial="Rizon4s-123456",
                        endpoint=pub.endpoint, workspace_center=(0.5, 0.0, 0.2), duration_s=1.5,
-                       startup_wait_s=10.0)
+                       startup_wait_s=10.0, stale_stop_s=5.0)  # the wiring, not the watchdog: a loaded
+    # machine (the suite runs two tests at once) may starve the emulated stream for 0.5 s
     out = Lines()
     try:
         res = run_deploy(cfg, policy, out=out)
