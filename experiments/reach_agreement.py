@@ -35,6 +35,7 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     from trantac.data import WindowDataset
+    from trantac.data.windows import closed_commands
     from trantac.policy.config import POSE_KEY, WAYPOINT_KEY
     from trantac.policy.policy_dir import load_pretrained
 
@@ -44,8 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     ds = WindowDataset.for_policy(a.dataset, cfg, episodes=eps)
     frames = []
     for (lo, hi), e in zip(ds.episode_ranges(), ds.episodes):
-        cmd = e.action[:, -1]
-        closed = cmd < 0.5 * (cmd.min() + cmd.max())
+        closed = closed_commands(e.action[:, -1])
         close = int(np.argmax(closed)) if closed.any() else hi - lo
         pos = e.pose[:, :3]
         moved = np.linalg.norm(pos - pos[0], axis=1) > 0.5e-3

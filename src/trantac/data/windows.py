@@ -69,8 +69,17 @@ class _Cached:
     gripper: np.ndarray  # (T, 1) float32 measured opening, m
     action: np.ndarray  # (T, 10) float32
     image: np.ndarray | None  # (T, 3, H, W) uint8
-    waypoint: np.ndarray | None = None  # (T, 3) float32 world position (see waypoint_positions)
+    waypoint: np.ndarray  # (T, 3) float32 world position (see waypoint_positions)
     report: dict[str, TipReport] = field(default_factory=dict)
+
+
+def closed_commands(gripper_command: np.ndarray) -> np.ndarray:
+    """(T,) gripper width commands -> (T,) bool: the frames that command "closed", split at
+    the midpoint of the episode's range (all False where the command never changes)."""
+    cmd = np.asarray(gripper_command, dtype=np.float64).reshape(-1)
+    if len(cmd) == 0 or cmd.max() - cmd.min() <= 1e-4:
+        return np.zeros(len(cmd), bool)
+    return cmd < 0.5 * (cmd.min() + cmd.max())
 
 
 def waypoint_positions(ee_pos: np.ndarray, gripper_command: np.ndarray) -> np.ndarray:
@@ -78,8 +87,8 @@ def waypoint_positions(ee_pos: np.ndarray, gripper_command: np.ndarray) -> np.nd
     next frame whose gripper command changes between open and closed (the grasp, a
     release), or after the last such change the episode's last frame (the insertion).
 
-    The commands are split at the midpoint of the episode's range; an episode whose
-    command never changes has its last frame as the only waypoint. These are the labels of
+    Open and closed as closed_commands splits them; an episode whose command never changes
+    has its last frame as the only waypoint. These are the labels of
     the auxiliary waypoint loss (PolicyConfig.waypoint_aux_weight): they come from the
     demonstration itself, as a recorded teleoperation has them too, not from the
     simulator's ground truth."""
@@ -90,7 +99,7 @@ def waypoint_positions(ee_pos: np.ndarray, gripper_command: np.ndarray) -> np.nd
     T = len(cmd)
     if T == 0:
         return np.zeros((0, 3), np.float32)
-    closed = cmd < 0.5 * (cmd.min() + cmd.max()) if cmd.max() - cmd.min() > 1e-4 else np.zeros(T, bool)
+    closed = closed_commands(cmd)
     events = np.flatnonzero(closed[1:] != closed[:-1]) + 1  # the first frame of each new command
     marks = np.append(events, T - 1)
     nxt = marks[np.searchsorted(marks, np.arange(T))]  # the first waypoint at or after each frame

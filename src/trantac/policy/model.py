@@ -195,8 +195,7 @@ class DiffusionPolicy(nn.Module):
     def touch_labels(self, action: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
         """(B,) index into TOUCH_CLASSES: the dominant sideways direction, in the latest
         end-effector frame, of the chunk's last target relative to the latest position."""
-        d = action[:, -1, :3] - pose[:, -1, :3]
-        lat = torch.einsum("bij,bi->bj", rot6d_to_mat(pose[:, -1, 3:9]).to(d.dtype), d)[:, :2]
+        lat = in_latest_frame(action[:, -1, :3] - pose[:, -1, :3], pose)[:, :2]
         axis = lat.abs().argmax(dim=1)
         neg = lat.gather(1, axis[:, None])[:, 0] < 0
         label = 1 + 2 * axis + neg.long()
@@ -212,8 +211,7 @@ class DiffusionPolicy(nn.Module):
 
     def waypoint_targets(self, waypoint: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
         """(B, 3) world waypoint positions -> relative to the latest position, in its frame."""
-        d = waypoint - pose[:, -1, :3]
-        return torch.einsum("bij,bi->bj", rot6d_to_mat(pose[:, -1, 3:9]).to(d.dtype), d)
+        return in_latest_frame(waypoint - pose[:, -1, :3], pose)
 
     def _encode(self, obs: Batch) -> tuple[torch.Tensor, torch.Tensor | None]:
         """-> (FiLM condition (B, G), IMU tokens (B, To, 2 tips, imu_dim) or None)."""
@@ -498,6 +496,11 @@ def asinh(x: torch.Tensor) -> torch.Tensor:
 def mat_to_rot6d(m: torch.Tensor) -> torch.Tensor:
     """(..., 3, 3) -> (..., 6): the first two columns, as trantac.geometry (torch twin)."""
     return torch.cat([m[..., :, 0], m[..., :, 1]], dim=-1)
+
+
+def in_latest_frame(d: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+    """(B, 3) world vectors -> the same in the latest end-effector frame of poses (B, To, 9)."""
+    return torch.einsum("bij,bi->bj", rot6d_to_mat(pose[:, -1, 3:9]).to(d.dtype), d)
 
 
 def rot6d_to_mat(d6: torch.Tensor) -> torch.Tensor:
