@@ -79,3 +79,21 @@ def test_square_prong_cannot_enter_the_round_hole():
     print(f"turned peg: contact force {pr['contact_force']:.1f} N, square prong bottom at z = {square[2] * 1e3:.2f} mm")
     assert pr["contact_force"] > 5.0
     assert square[2] > -2e-4 and not pr["success"]
+
+
+def test_pad_contacts_carry_a_pressed_face_in_off_centre_grasps():
+    """A grasp 5 mm off the plug's centre (the pad overhangs the overmould's edge), the part
+    turned by up to 8 mrad: every pad face pressed over at least half its area keeps a
+    contact set that spans it. MuJoCo's box-box primitive collapses such a face to one
+    or two points in some poses (the same check on the box pad shows it); in a rollout the
+    plug then spun in the pads and was thrown out at 3 m/s with a 26 N squeeze."""
+    mesh = checks.pad_contact_dropouts(_world("usb"), offset=0.005, max_turn=0.008)
+    box = checks.pad_contact_dropouts(_world("usb", pad_collider="box"), offset=0.005, max_turn=0.008)
+    print(f"usb, 5 mm off centre: degenerate pad contact sets, mesh pad {mesh:.3f}, box pad {box:.3f}")
+    assert box > 0.02  # the check sees the fault it guards against
+    assert mesh == 0.0
+
+
+def test_pad_collider_is_validated():
+    with pytest.raises(ValueError, match="pad_collider"):
+        InsertionWorldConfig(pad_collider="spheres")

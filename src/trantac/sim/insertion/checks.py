@@ -1,14 +1,16 @@
 """Physics checks of the Experiment 1 world (used by tests/sim/test_insertion_physics.py
 and docs/sim.md ("The Experiment 1 world")): the contact transient on a hole's rim at two time steps,
 the penetration under a given press, slip while holding, the load at which the grasp
-lets go."""
+lets go, the pads' contacts in off-centre held poses."""
 
 from __future__ import annotations
 
 from dataclasses import replace
 
+import mujoco
 import numpy as np
 
+from trantac import geometry as geo
 from trantac.sim.insertion.config import InsertionWorldConfig
 from trantac.sim.insertion.world import InsertionWorld
 
@@ -114,3 +116,56 @@ def pull_out_load(world: InsertionWorld, seed: int = 0, rate: float = 20.0, max_
             return pull + weight
     d.xfrc_applied[world._b_obj] = 0.0
     return float("inf")
+
+
+def _depth_in_boxes(world: InsertionWorld, points: np.ndarray) -> np.ndarray:
+    """(n,) how deep (m) each world point lies inside the object's box geoms (0 outside)."""
+    m, d = world.model, world.data
+    depth = np.zeros(len(points))
+    for g in range(m.ngeom):
+        if m.geom_bodyid[g] != world._b_obj or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
+            continue
+        local = (points - d.geom_xpos[g]) @ d.geom_xmat[g].reshape(3, 3)
+        inside = np.min(m.geom_size[g] - np.abs(local), axis=1)
+        depth = np.maximum(depth, np.clip(inside, 0.0, None))
+    return depth
+
+
+def pad_contact_dropouts(world: InsertionWorld, offset: float, max_turn: float, samples: int = 400,
+                         seed: int = 0, pressed: float = 2e-5) -> float:
+    """Share of held poses in which a pad face pressed into the object over an area is
+    carried by a degenerate contact set. Held start; the object is shifted by `offset`
+    (m) along the gripper's x (a grasp off the part's centre: the pad overhangs an edge)
+    and turned by up to `max_turn` (rad) about a random axis; no dynamics, one collision
+    pass per pose. A face counts as pressed when a 7 x 7 grid of its points reaches at
+    least `pressed` (m) into the object's boxes over at least half the face; its contact set is
+    degenerate when the contacts span under a quarter of that area (a flat press held at
+    one point: the part can spin about it). Box geoms only."""
+    world.reset(seed, start="held", held_offset=(0.0, 0.0, 0.01))
+    m, d = world.model, world.data
+    q0, qa = d.qpos.copy(), world._q_obj
+    t = world.cfg.tip
+    u = np.linspace(-t.side / 2, t.side / 2, 7)
+    gx, gz = (a.ravel() for a in np.meshgrid(u, u))
+    rng = np.random.default_rng(seed)
+    bad = 0
+    for _ in range(samples):
+        d.qpos[:] = q0
+        axis = rng.normal(size=3)
+        turn = geo.axis_angle_to_quat(axis / np.linalg.norm(axis), rng.uniform(0.0, max_turn))
+        d.qpos[qa + 3:qa + 7] = geo.quat_mul(turn, q0[qa + 3:qa + 7])
+        mujoco.mj_kinematics(m, d)
+        d.qpos[qa:qa + 3] += d.xmat[world._b_wrist].reshape(3, 3)[:, 0] * offset
+        mujoco.mj_forward(m, d)
+        for s in ("left", "right"):
+            r, c = d.xmat[world._b_tip[s]].reshape(3, 3), d.xpos[world._b_tip[s]]
+            side = np.sign(r[:, 1] @ (d.xpos[world._b_obj] - c))  # the face towards the object
+            face = np.stack([gx, np.full_like(gx, side * t.thickness / 2), gz], axis=1)
+            hit = face[_depth_in_boxes(world, c + face @ r.T) >= pressed]
+            if len(hit) < 2 or np.ptp(hit[:, 0]) * np.ptp(hit[:, 2]) < 0.5 * t.side ** 2:
+                continue
+            g = world._g_pad[s]
+            pts = np.array([(d.contact[i].pos - c) @ r for i in range(d.ncon) if g in (d.contact[i].geom1, d.contact[i].geom2)])
+            span = np.ptp(pts[:, 0]) * np.ptp(pts[:, 2]) if len(pts) >= 2 else 0.0
+            bad += span < 0.25 * np.ptp(hit[:, 0]) * np.ptp(hit[:, 2])
+    return bad / (2 * samples)

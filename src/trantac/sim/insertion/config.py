@@ -36,6 +36,9 @@ class InsertionWorldConfig(WorldConfig):
     # grow at 3500 Hz; a 3 ms time constant let the pads sink 0.75 mm into it.
     pad_timeconst: float = 1e-3  # s
     pad_solimp: tuple[float, float, float] = (0.9, 0.95, 2e-4)  # d0, dmax, width (m)
+    # the pad block's collider: "mesh" (MuJoCo's convex collider) or "box" (its box-box
+    # primitive, which loses a pressed face's contacts in some poses: docs/sim.md)
+    pad_collider: str = "mesh"
     # the start (the paper: the arm at a random pose near the target, the object below it)
     start_xy_range: float = 0.02  # m, TCP start off the grasp pose, uniform in +-range (x and y)
     start_z_range: tuple[float, float] = (0.02, 0.04)  # m, TCP start above the grasp pose
@@ -62,8 +65,8 @@ class InsertionWorldConfig(WorldConfig):
         if self.pad_timeconst < 2 * self.physics_dt:
             raise ValueError("pad_timeconst must be >= 2 physics steps (MuJoCo's stable minimum)")
         d0, dmax, width = self.pad_solimp
-        if not (0 < d0 <= dmax < 1 and width > 0):
-            raise ValueError("pad_solimp must be 0 < d0 <= dmax < 1 and width > 0")
+        if self.pad_collider not in ("mesh", "box"):
+            raise ValueError(f"pad_collider must be 'mesh' or 'box', got {self.pad_collider!r}")
         lo, hi = self.start_z_range
         if not 0 < lo <= hi:
             raise ValueError("start_z_range must be 0 < low <= high")

@@ -153,10 +153,35 @@ def _tip_joints(cfg: InsertionWorldConfig, side: str) -> str:
     )
     d0, dmax, width = cfg.pad_solimp
     # the whole elastomer block collides (a thin skin let a fast-closing pad pass through)
-    pad = (f'<geom name="padc_{side}" type="box" size="{t.side / 2} {t.thickness / 2} {t.side / 2}" '
-           f'pos="0 0 0" {PAD_COL} priority="2" mass="0" '
-           f'friction="{cfg.grip_mu} 0.005 0.0001" solref="{cfg.pad_timeconst:.6g} 1" '
-           f'solimp="{d0} {dmax} {width} 0.5 2" rgba="0.95 0.95 0.9 0"/>')
+    contact = (f'{PAD_COL} priority="2" mass="0" friction="{cfg.grip_mu} 0.005 0.0001" '
+               f'solref="{cfg.pad_timeconst:.6g} 1" solimp="{d0} {dmax} {width} 0.5 2" rgba="0.95 0.95 0.9 0"')
+    if cfg.pad_collider == "box":
+        shape = f'type="box" size="{t.side / 2} {t.thickness / 2} {t.side / 2}"'
+    else:  # the same block as a convex mesh (see pad_asset)
+        shape = 'type="mesh" mesh="pad_block"'
+    return joints + f'<geom name="padc_{side}" {shape} pos="0 0 0" {contact}/>'
+
+
+def pad_asset(cfg: InsertionWorldConfig) -> str:
+    """The pad block as an 8-vertex convex mesh, so that pad-object pairs take MuJoCo's
+    general convex collider (multiple contacts per face with multiccd) instead of its
+    box-box primitive, which can drop three of a pressed face's four contacts in one step:
+    the held part then spins in the pads and is thrown out at metres per second
+    (docs/sim.md, "The physical grasp")."""
+    if cfg.pad_collider != "mesh":
+        return ""
+    h = (cfg.tip.side / 2, cfg.tip.thickness / 2, cfg.tip.side / 2)
+    v = " ".join(f"{sx * h[0]:.6g} {sy * h[1]:.6g} {sz * h[2]:.6g}" for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
+    return f'<asset><mesh name="pad_block" vertex="{v}"/></asset>'
+    # an n x n grid of spheres whose tops form the contact face: MuJoCo's box-box collider
+    # can drop three of a flat face's four contacts in one step, and a held part then
+    # spins in the pads (sphere-box and sphere-cylinder contacts are exact and smooth)
+    r, n = cfg.pad_sphere_radius, cfg.pad_grid
+    a = np.linspace(-(t.side / 2 - r), t.side / 2 - r, n)
+    y = -s * (t.thickness / 2 - r)
+    pad = f'<geom name="padc_{side}" type="box" {block} {NO_COL} mass="0" rgba="0 0 0 0"/>'
+    pad += "".join(f'<geom name="padc_{side}_{i}" type="sphere" size="{r:.6g}" pos="{x:.6g} {y:.6g} {z:.6g}" {contact}/>'
+                   for i, (x, z) in enumerate((x, z) for x in a for z in a))
     return joints + pad
 
 
@@ -220,12 +245,15 @@ def build_scene(cfg: InsertionWorldConfig, task: TaskSpec) -> str:
   <compiler angle="radian" autolimits="true"/>
   <!-- the slot world's options (docs/physics.md): elliptic cones with a no-slip pass -->
   <option timestep="{cfg.physics_dt:.9g}" integrator="implicitfast" solver="Newton" iterations="20"
-          ls_iterations="8" tolerance="1e-8" gravity="0 0 -9.80665" cone="elliptic" noslip_iterations="4"/>
+          ls_iterations="8" tolerance="1e-8" gravity="0 0 -9.80665" cone="elliptic" noslip_iterations="4">
+    {'<flag multiccd="enable"/>' if cfg.pad_collider == "mesh" else ""}
+  </option>
   <visual>
     <quality shadowsize="0" offsamples="0" numslices="12" numstacks="6"/>
     <global offwidth="{max(cfg.image_width, 320)}" offheight="{max(cfg.image_height, 240)}"/>
     <headlight ambient="0.3 0.3 0.3" diffuse="0.4 0.4 0.4"/>
   </visual>
+  {pad_asset(cfg)}
   <default>
     <geom solref="{tc:.6g} {cfg.contact_dampratio}" solimp="{CONTACT_SOLIMP}"/>
   </default>
