@@ -22,6 +22,12 @@ def test_wilson_interval_matches_published_values(k, n, lo, hi):
         wilson_interval(3, 2)
 
 
+@pytest.mark.parametrize("n", [3, 5, 6, 20, 60])
+def test_wilson_interval_ends_exactly_at_0_and_n(n):
+    # a rounding error past the rate made the report's error bars negative (a crash)
+    assert wilson_interval(0, n)[0] == 0.0 and wilson_interval(n, n)[1] == 1.0
+
+
 def test_protocol_seeds_are_nobody_elses():
     seeds = {t: [s.seed for s in Exp1Config(task=t).specs()] for t in TASKS}
     flat = [s for v in seeds.values() for s in v]
