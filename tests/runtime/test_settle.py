@@ -130,3 +130,27 @@ def test_in_the_loop_the_hand_waits_on_the_board_then_slides():
     _, stats_off, log_off = _touch_and_slide(SettleConfig(enabled=False))
     assert stats_off.settle_ticks == 0
     np.testing.assert_allclose(log_off[:, 0], log_off[:, 1], atol=1e-9)  # off: nothing held
+
+
+def test_a_gripper_that_just_closed_does_not_spend_the_settle():
+    """Experiment 1: closing on the part pushes the wrist; with grip_steady_s the settle
+    waits for the gripper command to be steady before a force counts as the first touch."""
+    s = TouchSettle(SettleConfig(enabled=True, hold_s=0.1, grip_steady_s=0.2))
+    p = START.copy()
+    for _ in range(10):  # open, no force
+        s.apply(p, p, DOWN, 0.2, START, DT, gripper=0.032)
+    for i in range(1, 25):  # closing: a push at the wrist while the width changes
+        s.apply(p, p, DOWN, 3.0, START, DT, gripper=0.032 - 0.0013 * i)
+    assert s.ticks == 0 and not s.holding
+    for _ in range(int(0.2 / DT) + 1):  # closed and steady, no touch yet
+        s.apply(p, p, DOWN, 0.2, START, DT, gripper=0.0)
+    s.apply(p, p, DOWN, 3.0, START, DT, gripper=0.0)  # the part touches the board
+    assert s.holding and s.ticks == 1
+
+
+def test_a_gripper_steady_from_the_start_arms_the_settle_at_once():
+    s = TouchSettle(SettleConfig(enabled=True, hold_s=0.1, grip_steady_s=1.5))
+    s.apply(START, START, DOWN, 3.0, START, DT, gripper=0.02)
+    assert s.holding
+    with pytest.raises(ValueError, match="grip_steady_s"):
+        SettleConfig(grip_steady_s=-1.0)

@@ -37,8 +37,11 @@ EXP1_SAFETY = SafetyConfig(workspace_low=(-0.06, -0.12, -0.03), workspace_high=(
 # Carrying at the demonstrations' speeds, the wrist reads 1.0-1.35 N in free air (the tool's
 # own acceleration below the sensor and its noise; the payload's weight is compensated by
 # the robot), so a first touch at Experiment 2's 1 N would be taken mid-air; 1.45 N stays
-# under the 1.5 N at which the admittance holds a press on the board.
-EXP1_SETTLE = SettleConfig(contact_force_n=1.45)
+# under the 1.5 N at which the admittance holds a press on the board. The grasp on the table
+# pushes the wrist as well (the fingers on the part in its holder, then its lift-off): the
+# settle is armed only once the gripper command has been steady for 1.5 s, so that it is
+# spent on the part's first touch of the board, not on the grasp.
+EXP1_SETTLE = SettleConfig(contact_force_n=1.45, grip_steady_s=1.5)
 
 
 def exp1_loop() -> LoopConfig:

@@ -234,7 +234,7 @@ class ControlLoop:
         guarded = self.tilt_guard.apply(safe.pos, safe.quat, cfg.control_dt)
         if self.settle.cfg.enabled:
             guarded = self.settle.apply(safe.pos, guarded, safe.quat, force_n, self.robot.ee_pose()[0],
-                                        cfg.control_dt)
+                                        cfg.control_dt, gripper=safe.gripper)
         pos = self.admittance.update(guarded, self.last_force, cfg.control_dt, approach,
                                      press_scale=self.tilt_guard.press_scale)
         if self._last_sent is not None:  # the approach speed limit holds for the sum too

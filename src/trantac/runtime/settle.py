@@ -42,6 +42,14 @@ class SettleConfig:
     hold_s: float = 1.0  # the best of the holds measured (0.125-1.0 s) on each of the three
     contact_force_n: float = 1.0  # N of wrist force that counts as the first touch
     release_speed_m_s: float = 3e-3  # the held-back offset returns to the policy this fast
+    # With grip_steady_s > 0 a wrist force counts as the first touch only once the gripper
+    # command has stayed within grip_change_m of its value for grip_steady_s: grasping a
+    # part on the table (Experiment 1) pushes the wrist too, and a settle spent on the
+    # grasp is not there for the part's first touch of the board. A gripper that has not
+    # moved since the start counts as steady. 0: any tick (Experiment 2's object is held
+    # from the start).
+    grip_steady_s: float = 0.0
+    grip_change_m: float = 1e-3
 
     @classmethod
     def from_hold(cls, hold_s: float | None) -> SettleConfig:
@@ -52,6 +60,8 @@ class SettleConfig:
     def __post_init__(self) -> None:
         if self.hold_s < 0 or self.contact_force_n <= 0 or self.release_speed_m_s <= 0:
             raise ValueError("need hold_s >= 0, contact_force_n > 0 and release_speed_m_s > 0")
+        if self.grip_steady_s < 0 or self.grip_change_m <= 0:
+            raise ValueError("need grip_steady_s >= 0 and grip_change_m > 0")
 
 
 class TouchSettle:
@@ -67,14 +77,17 @@ class TouchSettle:
         self._left: int | None = None  # hold ticks left; None before the first touch
         self.offset = np.zeros(2)  # m, in gripper (x, y)
         self.ticks = 0  # control ticks spent holding
+        self._grip: float | None = None  # the gripper command since its last change
+        self._steady_s = float("inf")  # s since then; a gripper that never moved is steady
 
     @property
     def holding(self) -> bool:
         return self._left is not None and self._left > 0
 
     def apply(self, policy_pos: np.ndarray, target: np.ndarray, quat: np.ndarray,
-              force_n: float, hand_pos: np.ndarray, dt: float) -> np.ndarray:
+              force_n: float, hand_pos: np.ndarray, dt: float, gripper: float | None = None) -> np.ndarray:
         """policy_pos: the policy-side target (after safety) whose sideways motion is held;
+        gripper: this tick's gripper width command (None: a gripper that never moves);
         target: the position to send so far (after the tilt guard), which gets the offset;
         hand_pos: where the hand is. The offset never takes the target sideways past the
         hand, away from where the policy asks: a policy that stops asking to slide (its
@@ -84,7 +97,14 @@ class TouchSettle:
         if not cfg.enabled:
             return target.copy()
         policy_pos = np.asarray(policy_pos, dtype=np.float64)
-        if self._left is None and force_n > cfg.contact_force_n:
+        if gripper is not None:
+            if self._grip is None or abs(gripper - self._grip) > cfg.grip_change_m:
+                self._steady_s = float("inf") if self._grip is None else 0.0
+                self._grip = float(gripper)
+            else:
+                self._steady_s += dt
+        armed = self._steady_s >= cfg.grip_steady_s
+        if self._left is None and armed and force_n > cfg.contact_force_n:
             self._touch_pos, self._left = policy_pos.copy(), int(round(cfg.hold_s / dt))
         r = geo.single_quat_to_mat(quat)  # columns: gripper x, y, z in the world
         if self.holding:
