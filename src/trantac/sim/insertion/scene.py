@@ -142,7 +142,7 @@ def object_geoms(task: TaskSpec, cfg: InsertionWorldConfig) -> str:
 
 def _tip_joints(cfg: InsertionWorldConfig, side: str) -> str:
     """Six spring joints of one tip (tips.py `tip_table`, gripper axes at the tip centre;
-    their damping is set from the mass matrix at load) and the pad's collision box (the
+    their damping is set from the mass matrix at load) and the pad's collision block (the
     elastomer block; its face towards the object is the tip's contact face)."""
     t = cfg.tip
     s = 1.0 if side == "left" else -1.0
@@ -173,16 +173,6 @@ def pad_asset(cfg: InsertionWorldConfig) -> str:
     h = (cfg.tip.side / 2, cfg.tip.thickness / 2, cfg.tip.side / 2)
     v = " ".join(f"{sx * h[0]:.6g} {sy * h[1]:.6g} {sz * h[2]:.6g}" for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
     return f'<asset><mesh name="pad_block" vertex="{v}"/></asset>'
-    # an n x n grid of spheres whose tops form the contact face: MuJoCo's box-box collider
-    # can drop three of a flat face's four contacts in one step, and a held part then
-    # spins in the pads (sphere-box and sphere-cylinder contacts are exact and smooth)
-    r, n = cfg.pad_sphere_radius, cfg.pad_grid
-    a = np.linspace(-(t.side / 2 - r), t.side / 2 - r, n)
-    y = -s * (t.thickness / 2 - r)
-    pad = f'<geom name="padc_{side}" type="box" {block} {NO_COL} mass="0" rgba="0 0 0 0"/>'
-    pad += "".join(f'<geom name="padc_{side}_{i}" type="sphere" size="{r:.6g}" pos="{x:.6g} {y:.6g} {z:.6g}" {contact}/>'
-                   for i, (x, z) in enumerate((x, z) for x in a for z in a))
-    return joints + pad
 
 
 def fingers(cfg: InsertionWorldConfig) -> str:
