@@ -36,8 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--proprio", help="also run this policy trained without tactile input (variant proprio)")
     e.add_argument("--control-rollouts-per-cell", type=int, help="rollouts per cell of the controls "
                    "(default: --rollouts-per-cell)")
-    e.add_argument("--latency", default="0", help="inference latency charged to the simulated clock: "
-                   "seconds, or 'measured' (default 0)")
+    e.add_argument("--latency", default="measured", help="inference latency charged to the simulated clock: "
+                   "'measured' (default: each call's wall time, so a slow policy cannot look good in "
+                   "simulation) or seconds (0: none)")
     e.add_argument("--ensemble-m", type=float, default=None, help="temporal ensembling weight constant m "
                    "(w_i = exp(-m i), i = 0 the oldest chunk; default -0.3: newest weighted most; ACT uses 0.01)")
     e.add_argument("--no-ensemble", action="store_true", help="execute the newest chunk only")
