@@ -38,6 +38,9 @@ def test_cli_seed_base_gives_a_held_out_set_of_rollouts():
     assert not {s.seed for s in protocol.specs()} & {s.seed for s in held_out.specs()}
     with pytest.raises(ValueError):
         build_config(parser.parse_args(["eval", "exp2", "--policy", "p", "--seed-base", "12"]))
+    # a slow policy pays for its inference time unless told otherwise
+    assert protocol.loop.latency == "measured"
+    assert build_config(parser.parse_args(["eval", "exp2", "--policy", "p", "--latency", "0"])).loop.latency == 0.0
 
 
 def test_cli_policy_hz_sets_the_call_period():

@@ -29,7 +29,8 @@ def test_eval_records_a_rollout_with_image_imu_and_chunks(tmp_path, capsys):
     rrd = tmp_path / "rollout.rrd"
     rc = main(["eval", "exp2", "--policy", str(tmp_path / "policy"), "--out", str(tmp_path / "exp2"),
                "--objects", "prism40", "--deltas", "1", "--rollouts-per-cell", "1", "--max-duration", "0.3",
-               "--inference-steps", "2", "--quiet", "--record", str(rrd), "--record-rollouts", "1"])
+               "--inference-steps", "2", "--latency", "0",  # a chunk within the 0.3 s on any machine
+               "--quiet", "--record", str(rrd), "--record-rollouts", "1"])
     assert rc == 0
     assert f"wrote {rrd}: 1 rollout(s)" in capsys.readouterr().out
     got = read_rrd(rrd)
