@@ -94,6 +94,8 @@ def test_pad_contacts_carry_a_pressed_face_in_off_centre_grasps():
     assert mesh == 0.0
 
 
-def test_pad_collider_is_validated():
+def test_pad_collider_and_contact_are_validated():
     with pytest.raises(ValueError, match="pad_collider"):
         InsertionWorldConfig(pad_collider="spheres")
+    with pytest.raises(ValueError, match="pad_solimp"):
+        InsertionWorldConfig(pad_solimp=(0.95, 0.9, 2e-4))

@@ -65,6 +65,8 @@ class InsertionWorldConfig(WorldConfig):
         if self.pad_timeconst < 2 * self.physics_dt:
             raise ValueError("pad_timeconst must be >= 2 physics steps (MuJoCo's stable minimum)")
         d0, dmax, width = self.pad_solimp
+        if not (0 < d0 <= dmax < 1 and width > 0):
+            raise ValueError("pad_solimp must be 0 < d0 <= dmax < 1 and width > 0")
         if self.pad_collider not in ("mesh", "box"):
             raise ValueError(f"pad_collider must be 'mesh' or 'box', got {self.pad_collider!r}")
         lo, hi = self.start_z_range
