@@ -137,8 +137,7 @@ def plot_exp1(cells: dict[tuple[str, str], dict], path: str | Path, title: str =
         v = np.array([np.nan if s is None else s["success_rate"] for s in vals])
         err = np.array([[0, 0] if s is None else [s["success_rate"] - s["wilson95"][0],
                                                   s["wilson95"][1] - s["success_rate"]] for s in vals]).T
-        # at 0 or N successes the interval's end can land a rounding error past the rate
-        ax.bar(pos, v, width, yerr=np.clip(err, 0.0, None), capsize=2, label=label)
+        ax.bar(pos, v, width, yerr=err, capsize=2, label=label)
     for j, (label, vals) in enumerate(paper):
         pos = x + (len(series) + j - (len(series) + len(paper) - 1) / 2) * width
         ax.bar(pos, [np.nan if v is None else v for v in vals], width, label=label, hatch="//", alpha=0.5)

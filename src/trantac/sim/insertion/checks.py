@@ -162,10 +162,11 @@ def pad_contact_dropouts(world: InsertionWorld, offset: float, max_turn: float, 
             side = np.sign(r[:, 1] @ (d.xpos[world._b_obj] - c))  # the face towards the object
             face = np.stack([gx, np.full_like(gx, side * t.thickness / 2), gz], axis=1)
             hit = face[_depth_in_boxes(world, c + face @ r.T) >= pressed]
-            if len(hit) < 2 or np.ptp(hit[:, 0]) * np.ptp(hit[:, 2]) < 0.5 * t.side ** 2:
+            area = np.ptp(hit[:, 0]) * np.ptp(hit[:, 2]) if len(hit) >= 2 else 0.0
+            if area < 0.5 * t.side ** 2:
                 continue
             g = world._g_pad[s]
             pts = np.array([(d.contact[i].pos - c) @ r for i in range(d.ncon) if g in (d.contact[i].geom1, d.contact[i].geom2)])
             span = np.ptp(pts[:, 0]) * np.ptp(pts[:, 2]) if len(pts) >= 2 else 0.0
-            bad += span < 0.25 * np.ptp(hit[:, 0]) * np.ptp(hit[:, 2])
+            bad += span < 0.25 * area
     return bad / (2 * samples)
