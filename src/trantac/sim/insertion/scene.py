@@ -145,7 +145,6 @@ def _tip_joints(cfg: InsertionWorldConfig, side: str) -> str:
     their damping is set from the mass matrix at load) and the pad's collision block (the
     elastomer block; its face towards the object is the tip's contact face)."""
     t = cfg.tip
-    s = 1.0 if side == "left" else -1.0
     joints = "".join(
         f'<joint name="tip_{side}_{n}" type="{"hinge" if n.startswith("r") else "slide"}" '
         f'axis="{f9({"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}[n[-1]])}" stiffness="{k:.6g}" damping="0"/>'
