@@ -43,7 +43,8 @@ def _record(world, calls: list) -> None:
     advance = world.advance
 
     def recorded(n):
-        calls.append({"n": int(n), "state": _state(world), "warm": world.data.qacc_warmstart.copy(),
+        # the integration state holds the solver's warm start too, so a replay starts exactly here
+        calls.append({"n": int(n), "state": _state(world),
                       **{k: np.array(getattr(world, k), dtype=np.float64) for k in _COMMANDS}})
         return advance(n)
 
@@ -63,11 +64,11 @@ def replay(env, path: str, seed: int) -> int:
     rec = np.load(path)
     env.reset(seed=seed)
     w = env.unwrapped.world
-    if rec["state"].shape[1] != _state(w).size:
-        raise SystemExit(f"{path}: state size {rec['state'].shape[1]} is not this world's ({_state(w).size})")
+    size = _state(w).size
+    if rec["state"].shape[1] != size:
+        raise SystemExit(f"{path}: state size {rec['state'].shape[1]} is not this world's ({size})")
     mujoco.mj_setState(w.model, w.data, rec["state"][0], mujoco.mjtState.mjSTATE_INTEGRATION)
     mujoco.mj_forward(w.model, w.data)
-    w.data.qacc_warmstart[:] = rec["warm"][0]
     S = mujoco.mjtState
     ctrl0 = sum(mujoco.mj_stateSize(w.model, f) for f in (S.mjSTATE_TIME, S.mjSTATE_QPOS, S.mjSTATE_QVEL,
                                                           S.mjSTATE_ACT, S.mjSTATE_WARMSTART))
