@@ -3,6 +3,8 @@ the demonstrator's evaluation through the same command."""
 
 import json
 
+import numpy as np
+
 from trantac.cli.main import main
 from trantac.data.check import check_store
 from trantac.data.reader import EpisodeReader
@@ -32,3 +34,25 @@ def test_evaluate_demonstrator_writes_its_figures(tmp_path):
     assert rc == 0  # the row with the contact strategy succeeded
     assert [(r["contact_strategy"], r["successes"]) for r in rows] == [(True, 1), (False, 0)]
     assert rows[1]["failures"] and all(r["max_contact_force_n"] <= 5.0 for r in rows)
+
+
+def test_collect_through_the_control_loop_records_the_loops_stream(tmp_path):
+    """--through-loop: the demonstrator drives the evaluation's control loop; the store is
+    valid, frames come at 24 Hz with the stream before them unbroken at the IMU rate, and
+    the hand follows the recorded commands."""
+    out = tmp_path / "usb_loop.zarr"
+    assert main(["collect", "--task", "usb", "--episodes", "1", "--seed", "3", "--through-loop", "--quiet",
+                 "--out", str(out)]) == 0
+    assert [p for p in check_store(out) if p.severity == "error"] == []
+    ep = EpisodeReader(out).load(0)
+    assert ep.meta["success"] and ep.meta["recorded_through"] == "control_loop"
+    assert ep.meta["loop"]["control_hz"] == 250.0 and ep.meta["max_contact_force_n"] <= 5.0
+    t = ep.frames["t"]
+    assert np.allclose(np.diff(t), 1 / 24, atol=1e-3)
+    ti = ep.imu_t["left"]
+    dt = np.diff(ti)
+    assert np.allclose(dt, dt[0], rtol=1e-3) and abs(1 / dt[0] - ep.meta["imu_rate_hz"]) < 1.0
+    assert ti[0] < t[0] - 0.04  # a full first window before the first frame
+    assert ep.frames["image"].shape[1:] == (96, 96, 3)
+    # the loop tracks the commands: the hand ends within a few mm of the last command
+    assert np.linalg.norm(ep.frames["ee_pos"][-1] - ep.frames["action"][-2, :3]) < 5e-3

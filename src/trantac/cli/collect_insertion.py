@@ -18,6 +18,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--clearance", default="0.25", metavar="MM[,MM]",
                    help="hole clearance per side in mm (default 0.25, i.e. 0.5 mm in total); with "
                    "--evaluate-demonstrator a comma list runs each")
+    g.add_argument("--through-loop", action="store_true",
+                   help="record through the runtime's control loop (250 Hz targets, admittance, safety) "
+                   "instead of the env's per-frame ramps: the windows a policy then sees in closed loop")
     g.add_argument("--no-contact-strategy", action="store_true",
                    help="with --evaluate-demonstrator: the ablation that goes straight down and pushes")
     g.add_argument("--both-strategies", action="store_true",
@@ -40,7 +43,7 @@ def run_insertion(args) -> int:
 
     cfg = InsertionCollectConfig(task=args.task, episodes=args.episodes, images=not args.no_images,
                                  base_seed=args.seed, clearance=_clearances(args.clearance)[0],
-                                 keep_failures=args.keep_failures)
+                                 keep_failures=args.keep_failures, through_loop=args.through_loop)
     from trantac.cli.collect import print_collected
 
     print_collected(args.out, collect_insertion(args.out, cfg, progress=not args.quiet))

@@ -105,9 +105,11 @@ def _warm_up(policy: PolicyLike, loop: ControlLoop) -> None:
 
 
 def run_exp1_rollout(env, policy: PolicyLike, spec: Exp1Spec, cfg: Exp1Config,
-                     on_tick: Callable[[float, ControlLoop], None] | None = None) -> Exp1RolloutResult:
+                     on_tick: Callable[[float, ControlLoop], None] | None = None,
+                     on_imu: Callable[[object], None] | None = None) -> Exp1RolloutResult:
     """Reset the env on the spec's seed (the training distribution of starts) and run the
-    loop until the simulator says success or the time is up."""
+    loop until the simulator says success or the time is up. on_imu(batch) also receives
+    every ImuBatch the physics produces, from the first window on (a recorder's stream)."""
     env.reset(seed=spec.seed)
     world = env.unwrapped.world
     if hasattr(policy, "seed"):
@@ -115,6 +117,14 @@ def run_exp1_rollout(env, policy: PolicyLike, spec: Exp1Spec, cfg: Exp1Config,
     vision, tips, force = policy_senses(policy)
     loop_cfg = cfg.loop_for(tips, force).for_policy(policy)
     be = grasping_sim_backend(world, camera=vision)
+    if on_imu is not None:
+        to_tactile = be.robot.on_imu
+
+        def both(batch) -> None:
+            to_tactile(batch)
+            on_imu(batch)
+
+        be.robot.on_imu = both
     be.robot.wait_until(world.time + loop_cfg.imu_window * world.imu_dt)  # a full first window
     priv0 = world.privileged()
     loop = ControlLoop(be.robot, policy, be.tactile, be.camera, loop_cfg)

@@ -1,0 +1,137 @@
+"""Experiment 1 demonstrations recorded through the runtime's control loop (`trantac
+collect --task T --through-loop`): the demonstrator drives the same ControlLoop that runs
+a learned policy in `trantac eval exp1` (24 Hz calls, one-step chunks, the 250 Hz target
+interpolation, admittance and safety, no aids, no latency), and each frame's observation,
+the full-rate IMU stream and the demonstrator's command are written to the store.
+
+Why: the env (`trantac collect` without the flag) moves the hand along one linear ramp
+per 24 Hz frame, while the loop sends a new target at every 250 Hz tick. The soft tips
+ring differently under the two (the tips' own motion is most of what their IMUs read
+before the first touch), so a policy whose windows come from the env's ramps sees other
+windows in closed loop than in training. Recorded through the loop, the windows hold the
+runtime's own motion.
+
+The store's format, seeds, retries and metadata are those of `record_insertion`; the
+metadata adds `recorded_through: "control_loop"` and the loop's rates.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from types import SimpleNamespace
+
+import numpy as np
+
+from trantac.data.record import record_with_retries
+from trantac.data.writer import EpisodeStore
+
+
+class _RecordingDemonstrator:
+    """The demonstrator as a 24 Hz 'policy' (`DemonstratorDriver`) that also writes each
+    call's frame: the observation the loop assembled and the command it answered with."""
+
+    def __init__(self, world, demo, writer, images: bool):
+        # what the rollout wires up: the camera only when images are recorded
+        self.config = SimpleNamespace(uses_vision=images, uses_imu=True, uses_force=True)
+        self.world, self.demo, self.writer, self.images = world, demo, writer, images
+        self.seed = 0
+        self.obs: dict | None = None
+        self.started = False
+
+    def reset(self) -> None:
+        self.started, self.obs = False, None
+
+    def observe(self, obs) -> None:
+        self.obs = obs
+
+    def predict_chunk(self) -> np.ndarray:
+        w, obs = self.world, self.obs
+        if not self.started:
+            self.demo.reset(self.seed, obs, w.privileged(), w.frame_dt, w.gripper_command())
+            self.started = True
+        action = np.asarray(self.demo.act(obs, w.privileged(), w.time), dtype=np.float32)
+        pos, quat = w.ee_pose()
+        img = None
+        if self.images:
+            img = np.rint(obs["observation.image.wrist"] * 255.0).astype(np.uint8).transpose(1, 2, 0)
+        self.writer.add_frame(float(w.time), ee_pos=pos, ee_quat=quat, wrench=obs["observation.state.wrench"],
+                              gripper=float(w.gripper_width()), action=action, action_t=float(w.time), image=img)
+        return action[None]
+
+
+def loop_recording_config(task: str, max_duration_s: float = 40.0):
+    """The Experiment 1 protocol's runtime as the demonstrator runs it: 24 Hz calls, no
+    ensembling (each call's one-step chunk is the command), no aids (the demonstrator has
+    its own contact search), nothing charged for inference."""
+    from trantac.evaluation.exp1_protocol import Exp1Config
+    from trantac.runtime import EnsembleConfig
+
+    cfg = Exp1Config(task=task, rollouts=1, aids=False, max_duration_s=max_duration_s)
+    loop = dataclasses.replace(cfg.loop, latency=0.0, policy_hz=24.0, ensemble=EnsembleConfig(enabled=False))
+    return dataclasses.replace(cfg, loop=loop)
+
+
+@dataclasses.dataclass
+class _Outcome:  # what record_with_retries reads of an attempt
+    success: bool
+    max_contact_force: float
+
+
+def record_loop_episode(store: EpisodeStore, env, agent, meta: dict, images: bool):
+    """One demonstration through the control loop into a new writer; returns (writer not
+    yet committed, outcome)."""
+    from trantac.evaluation.exp1_protocol import Exp1Spec
+    from trantac.evaluation.exp1_rollout import run_exp1_rollout
+
+    world = env.unwrapped.world
+    wc = world.cfg
+    cfg = loop_recording_config(meta["task"])
+    w = store.episode(meta, image_shape=(wc.image_height, wc.image_width) if images else None)
+    driver = _RecordingDemonstrator(world, agent, w, images)
+    driver.seed = int(meta["seed"])
+    try:
+        res = run_exp1_rollout(env, driver, Exp1Spec(meta["task"], 0, int(meta["seed"])), cfg,
+                               on_imu=w.add_imu_batch)
+    except BaseException:
+        w.abort()
+        raise
+    for e in agent.events:
+        e = dict(e)
+        w.add_event(e.pop("t"), e.pop("name"), **e)
+    w.meta.update({"success": res.success, "max_contact_force_n": res.max_contact_force_n,
+                   "duration_s": res.time_s, "final_stage": res.final_stage, "outcome": res.outcome,
+                   "max_wrist_force_n": res.max_wrist_force_n,
+                   "delta_mm": round(1e3 * float(np.linalg.norm(agent.scene.hole_error)), 4),
+                   "recorded_through": "control_loop",
+                   "loop": {"policy_hz": cfg.loop.policy_hz, "control_hz": cfg.loop.control_hz,
+                            "interpolation": cfg.loop.interpolation}})
+    return w, _Outcome(res.success, res.max_contact_force_n)
+
+
+def collect_through_loop(out, cfg, progress: bool = True) -> dict:
+    """`collect_insertion` with every demonstration run through the control loop."""
+    from tqdm import tqdm
+
+    from trantac.data.record_insertion import _meta
+    from trantac.demonstrators.insertion import InsertionDemoConfig, InsertionDemonstrator
+    from trantac.demonstrators.insertion_eval import make_task_env
+
+    env = make_task_env(cfg.task, render=cfg.images, clearance=cfg.clearance)
+    agent = InsertionDemonstrator(InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames))
+    t0 = time.perf_counter()
+    stats = {"committed": 0, "dropped": 0, "failures_kept": 0, "max_contact_force_n": 0.0}
+    with EpisodeStore(out) as store:
+        start = len(store.committed())
+        stats["resumed_after"] = start
+        bar = tqdm(range(start, start + cfg.episodes), desc=f"collect {cfg.task} (loop)", unit="ep",
+                   disable=not progress)
+        for i in bar:
+            res = record_with_retries(
+                lambda seed: record_loop_episode(store, env, agent, _meta(cfg, env, seed, agent), cfg.images),
+                cfg.base_seed + i, cfg.retries, cfg.keep_failures, stats)
+            bar.set_postfix(ok=res.success, F=f"{res.max_contact_force:.1f}N")
+    env.close()
+    stats["seconds"] = time.perf_counter() - t0
+    return stats
+
