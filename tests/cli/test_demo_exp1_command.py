@@ -36,6 +36,8 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
         assert meta["packages"]["numpy"] and meta["machine"]["cpu_count"] >= 1
         assert meta["aids_used"]["tilt_guard"] == (name == "trantac_usb")
         assert meta["aids_used"]["settle"] == (name in ("trantac_usb", "vision_force_usb"))
+        pcfg = json.loads((out / "usb" / name.split("_usb")[0] / "config.json").read_text())
+        assert meta["loop"]["imu_window"] == pcfg["imu_window"]  # the loop the rollouts ran with
         with open(out / "eval" / f"{name}.csv") as f:
             assert len(list(csv.DictReader(f))) == 2
     assert res["complete_protocol"] is False and res["max_contact_force_n"] >= 0.0

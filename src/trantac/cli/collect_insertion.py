@@ -43,10 +43,13 @@ def run_insertion(args) -> int:
 
     cfg = InsertionCollectConfig(task=args.task, episodes=args.episodes, images=not args.no_images,
                                  base_seed=args.seed, clearance=_clearances(args.clearance)[0],
-                                 keep_failures=args.keep_failures, through_loop=args.through_loop)
+                                 keep_failures=args.keep_failures)
     from trantac.cli.collect import print_collected
 
-    print_collected(args.out, collect_insertion(args.out, cfg, progress=not args.quiet))
+    collect = collect_insertion
+    if args.through_loop:
+        from trantac.evaluation.exp1_record import collect_through_loop as collect
+    print_collected(args.out, collect(args.out, cfg, progress=not args.quiet))
     return 0
 
 

@@ -35,9 +35,6 @@ class InsertionCollectConfig:
     # that the demonstrations hold the still, open start a policy's rollout begins with
     # (InsertionDemoConfig.start_wait_frames)
     start_wait_frames: tuple[int, int] = (5, 24)
-    # Drive the demonstrator through the runtime's control loop (trantac.data.record_loop)
-    # instead of the env's per-frame ramps, so the tips' windows hold the runtime's motion.
-    through_loop: bool = False
 
     def __post_init__(self) -> None:
         from trantac.demonstrators.insertion_eval import TASKS
@@ -76,10 +73,6 @@ def record_insertion_episode(store: EpisodeStore, env, agent, meta: dict, images
 
 def collect_insertion(out: str | os.PathLike, cfg: InsertionCollectConfig, progress: bool = True) -> dict:
     """Record `cfg.episodes` demonstrations of `cfg.task` (appending after committed ones)."""
-    if cfg.through_loop:
-        from trantac.data.record_loop import collect_through_loop
-
-        return collect_through_loop(out, cfg, progress)
     from tqdm import tqdm
 
     from trantac.demonstrators.insertion import InsertionDemoConfig, InsertionDemonstrator

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 from trantac.evaluation.exp1_protocol import Exp1Config
 from trantac.evaluation.exp1_report import format_run, format_table_ii, plot_exp1, save_exp1_run
@@ -92,9 +93,12 @@ def evaluate_exp1_run(run: Exp1Run, out_dir: str | Path, workers: int = 1,
                                 clearance=run.cfg.clearance, ft_noise_scale=run.cfg.ft_noise_scale)
     res, wall = run_pool(run.cfg.specs(), run_exp1_rollout, run.cfg, run.policy, world, workers, progress,
                          desc=run.name)
-    loop = run.cfg.loop_for(pcfg.uses_imu, pcfg.uses_force)
+    # the loop the rollouts ran with: the row's aids and the policy's own IMU window
+    # (run_exp1_rollout adjusts both; cfg.loop is the protocol's base)
+    loop = run.cfg.loop_for(pcfg.uses_imu, pcfg.uses_force).for_policy(SimpleNamespace(config=pcfg))
     meta = {"policy": run.policy.describe(), "row": row_label(pcfg.variant, run.cfg), "wall_s": wall,
-            "workers": workers, "config": dataclasses.asdict(run.cfg), "world": dataclasses.asdict(world),
+            "workers": workers, "config": dataclasses.asdict(run.cfg), "loop": dataclasses.asdict(loop),
+            "world": dataclasses.asdict(world),
             "aids_used": {"tilt_guard": loop.tilt_guard.enabled, "settle": loop.settle.enabled,
                           "gripper_latch": loop.gripper_latch.enabled},
             **provenance()}

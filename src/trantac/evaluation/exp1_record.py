@@ -11,8 +11,8 @@ before the first touch), so a policy whose windows come from the env's ramps see
 windows in closed loop than in training. Recorded through the loop, the windows hold the
 runtime's own motion.
 
-The store's format, seeds, retries and metadata are those of `record_insertion`; the
-metadata adds `recorded_through: "control_loop"` and the loop's rates.
+The store's format, seeds, retries and metadata are those of
+`trantac.data.record_insertion`; the metadata adds `recorded_through: "control_loop"` and the loop's rates.
 """
 
 from __future__ import annotations
@@ -110,7 +110,8 @@ def record_loop_episode(store: EpisodeStore, env, agent, meta: dict, images: boo
 
 
 def collect_through_loop(out, cfg, progress: bool = True) -> dict:
-    """`collect_insertion` with every demonstration run through the control loop."""
+    """`trantac.data.record_insertion.collect_insertion` (same config, same store), with
+    every demonstration run through the control loop."""
     from tqdm import tqdm
 
     from trantac.data.record_insertion import _meta
