@@ -84,3 +84,16 @@ def test_lateral_history_false_hides_only_the_sideways_motion():
     np.testing.assert_allclose(hidden[0, :, :2].numpy(), 0.0)
     torch.testing.assert_close(hidden[..., 2:], shown[..., 2:])  # approach axis and rotation kept
 
+
+
+def test_height_history_false_shows_the_latest_height_only():
+    """World frame (the grasping tasks' conditioning): the absolute height stays, the
+    descent between the observation steps goes; the rotation is untouched."""
+    pose = _pose(0.3).clone()
+    pose[0, 0, 2] += 2e-3  # the older step was 2 mm higher: descending
+    kw = dict(ee_frame=False, lateral_history=False)
+    shown = DiffusionPolicy(make_config("proprio", "cpu", **kw)).to_model_pose(pose)
+    hidden = DiffusionPolicy(make_config("proprio", "cpu", height_history=False, **kw)).to_model_pose(pose)
+    assert float(shown[0, 0, 2] - shown[0, 1, 2]) == pytest.approx(2e-3)
+    np.testing.assert_allclose(hidden[0, :, 2].numpy(), float(pose[0, 1, 2]))  # both at the latest height
+    torch.testing.assert_close(hidden[..., 3:], shown[..., 3:])

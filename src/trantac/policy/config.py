@@ -98,6 +98,13 @@ class PolicyConfig:
     # touch (the copycat problem of behaviour cloning with proprioceptive history). The
     # motion along the approach axis (descending or stopped by the board) stays visible.
     lateral_history: bool = False
+    # Show the policy the height (the approach axis's coordinate) of its earlier
+    # observation steps, i.e. how fast it is descending. Hiding it (False) leaves the
+    # latest height only: in the grasping demonstrations the hand comes down at a steady
+    # speed and stops at the part, and with the descent in view "keep going" predicts
+    # every frame but the few where it stops, so in closed loop the hand went on through
+    # the grasp height to the workspace's floor.
+    height_history: bool = True
     # Condition on the measured gripper opening (m) of each observation step too. Off for
     # Experiment 2, whose demonstrations hold the object throughout; on where they grasp
     # (GRASPING_CHANGES).

@@ -467,6 +467,8 @@ class DiffusionPolicy(nn.Module):
             out[..., :2] -= pose[:, -1:, :2]
         if not self.config.lateral_history:
             out[..., :2] = 0.0
+        if not self.config.height_history:  # every step at the latest height
+            out[:, :-1, 2] = out[:, -1:, 2]
         return out
 
     def pose_stats(self, poses: torch.Tensor) -> dict[str, np.ndarray]:
