@@ -71,13 +71,18 @@ def record_insertion_episode(store: EpisodeStore, env, agent, meta: dict, images
     return record_episode(store, env, agent, meta, images, extra_meta=hole_error, options={})
 
 
-def collect_insertion(out: str | os.PathLike, cfg: InsertionCollectConfig, progress: bool = True) -> dict:
-    """Record `cfg.episodes` demonstrations of `cfg.task` (appending after committed ones)."""
+def collect_insertion(out: str | os.PathLike, cfg: InsertionCollectConfig, progress: bool = True,
+                      record_episode=None, label: str = "") -> dict:
+    """Record `cfg.episodes` demonstrations of `cfg.task` (appending after committed ones).
+    `record_episode(store, env, agent, meta, images)` runs one attempt (default
+    `record_insertion_episode`, the env's per-frame ramps; the control loop's recorder is
+    `trantac.evaluation.exp1_record.record_loop_episode`); `label` tags the progress bar."""
     from tqdm import tqdm
 
     from trantac.demonstrators.insertion import InsertionDemoConfig, InsertionDemonstrator
     from trantac.demonstrators.insertion_eval import make_task_env
 
+    record_episode = record_episode or record_insertion_episode
     env = make_task_env(cfg.task, render=cfg.images, clearance=cfg.clearance)
     agent = InsertionDemonstrator(InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames))
     t0 = time.perf_counter()
@@ -85,10 +90,11 @@ def collect_insertion(out: str | os.PathLike, cfg: InsertionCollectConfig, progr
     with EpisodeStore(out) as store:
         start = len(store.committed())
         stats["resumed_after"] = start
-        bar = tqdm(range(start, start + cfg.episodes), desc=f"collect {cfg.task}", unit="ep", disable=not progress)
+        bar = tqdm(range(start, start + cfg.episodes), desc=f"collect {cfg.task}{label}", unit="ep",
+                   disable=not progress)
         for i in bar:
             res = record_with_retries(
-                lambda seed: record_insertion_episode(store, env, agent, _meta(cfg, env, seed, agent), cfg.images),
+                lambda seed: record_episode(store, env, agent, _meta(cfg, env, seed, agent), cfg.images),
                 cfg.base_seed + i, cfg.retries, cfg.keep_failures, stats)
             bar.set_postfix(ok=res.success, F=f"{res.max_contact_force:.1f}N")
     env.close()

@@ -18,12 +18,10 @@ The store's format, seeds, retries and metadata are those of
 from __future__ import annotations
 
 import dataclasses
-import time
 from types import SimpleNamespace
 
 import numpy as np
 
-from trantac.data.record import record_with_retries
 from trantac.data.writer import EpisodeStore
 
 
@@ -112,27 +110,6 @@ def record_loop_episode(store: EpisodeStore, env, agent, meta: dict, images: boo
 def collect_through_loop(out, cfg, progress: bool = True) -> dict:
     """`trantac.data.record_insertion.collect_insertion` (same config, same store), with
     every demonstration run through the control loop."""
-    from tqdm import tqdm
+    from trantac.data.record_insertion import collect_insertion
 
-    from trantac.data.record_insertion import _meta
-    from trantac.demonstrators.insertion import InsertionDemoConfig, InsertionDemonstrator
-    from trantac.demonstrators.insertion_eval import make_task_env
-
-    env = make_task_env(cfg.task, render=cfg.images, clearance=cfg.clearance)
-    agent = InsertionDemonstrator(InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames))
-    t0 = time.perf_counter()
-    stats = {"committed": 0, "dropped": 0, "failures_kept": 0, "max_contact_force_n": 0.0}
-    with EpisodeStore(out) as store:
-        start = len(store.committed())
-        stats["resumed_after"] = start
-        bar = tqdm(range(start, start + cfg.episodes), desc=f"collect {cfg.task} (loop)", unit="ep",
-                   disable=not progress)
-        for i in bar:
-            res = record_with_retries(
-                lambda seed: record_loop_episode(store, env, agent, _meta(cfg, env, seed, agent), cfg.images),
-                cfg.base_seed + i, cfg.retries, cfg.keep_failures, stats)
-            bar.set_postfix(ok=res.success, F=f"{res.max_contact_force:.1f}N")
-    env.close()
-    stats["seconds"] = time.perf_counter() - t0
-    return stats
-
+    return collect_insertion(out, cfg, progress, record_episode=record_loop_episode, label=" (loop)")
