@@ -99,11 +99,10 @@ class PolicyConfig:
     # motion along the approach axis (descending or stopped by the board) stays visible.
     lateral_history: bool = False
     # Show the policy the height (the approach axis's coordinate) of its earlier
-    # observation steps, i.e. how fast it is descending. Hiding it (False) leaves the
-    # latest height only: in the grasping demonstrations the hand comes down at a steady
-    # speed and stops at the part, and with the descent in view "keep going" predicts
-    # every frame but the few where it stops, so in closed loop the hand went on through
-    # the grasp height to the workspace's floor.
+    # observation steps, i.e. how fast it is descending. False leaves the latest height
+    # only, a test of whether a grasping policy that comes down through the grasp height
+    # in closed loop copies its own descent: on usb it came down the same way without it
+    # (docs/findings.md, "Experiment 1 policies"), so it stays on.
     height_history: bool = True
     # Condition on the measured gripper opening (m) of each observation step too. Off for
     # Experiment 2, whose demonstrations hold the object throughout; on where they grasp
