@@ -9,10 +9,13 @@ per 24 Hz frame, while the loop sends a new target at every 250 Hz tick. The sof
 ring differently under the two (the tips' own motion is most of what their IMUs read
 before the first touch), so a policy whose windows come from the env's ramps sees other
 windows in closed loop than in training. Recorded through the loop, the windows hold the
-runtime's own motion.
+runtime's own motion (0.45 m/s^2 rms at the tips before the grasp on usb, against 0.10
+from the env). A usb TranTac policy trained on them did no better in closed loop
+(docs/findings.md, "Experiment 1 policies"); the env stays the default recorder.
 
 The store's format, seeds, retries and metadata are those of
-`trantac.data.record_insertion`; the metadata adds `recorded_through: "control_loop"` and the loop's rates.
+`trantac.data.record_insertion`; the metadata adds `recorded_through: "control_loop"`
+and the loop's rates.
 """
 
 from __future__ import annotations
