@@ -7,11 +7,11 @@ the head's estimate of the next waypoint against the simulator's truth.
 
 The truth is the tool point of the nominal grasp before the object is held, and after it
 the tool point that puts the object's bottom over the hole. Printed per call (every
-`--every`-th): time, stage, the hand, the head's lateral (world x, y) error and, before
-the grasp, its height error (mm), how far the hand still is from the truth sideways and,
-before the grasp, how far above the grasp's height it is;
-then the median lateral error before and after the grasp. Open loop, on recorded demonstrations,
-`experiments/reach_agreement.py` gives the same head's error.
+`--every`-th): time, stage, the hand, the head's lateral (world x, y) error, how far the
+hand still is from the truth sideways and, before the grasp, the head's height error and
+how far above the grasp's height the hand is (mm); then the median lateral error before
+and after the grasp. Open loop, on recorded demonstrations, `experiments/reach_agreement.py`
+gives the same head's error.
 """
 
 from __future__ import annotations

@@ -85,7 +85,6 @@ def test_lateral_history_false_hides_only_the_sideways_motion():
     torch.testing.assert_close(hidden[..., 2:], shown[..., 2:])  # approach axis and rotation kept
 
 
-
 def test_height_history_false_shows_the_latest_height_only():
     """World frame (the grasping tasks' conditioning): the absolute height stays, the
     descent between the observation steps goes; the rotation is untouched."""

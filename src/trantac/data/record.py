@@ -104,9 +104,7 @@ def record_episode(store: EpisodeStore, env, agent, meta: dict, images: bool,
     except BaseException:
         w.abort()
         raise
-    for e in out.events:
-        e = dict(e)
-        w.add_event(e.pop("t"), e.pop("name"), **e)
+    w.add_events(out.events)
     w.meta.update({"success": out.success, "max_contact_force_n": out.max_contact_force,
                    "duration_s": out.duration_s, "final_stage": out.stage, **(extra_meta(out) if extra_meta else {})})
     return w, out

@@ -324,6 +324,12 @@ class EpisodeWriter:
         """A named moment (contact detected, edge left, ...), shown by `trantac data plot`."""
         self.events.append(_jsonable({"t": float(t), "name": name, **info}))
 
+    def add_events(self, events) -> None:
+        """Each {"t": s, "name": str, ...} of an agent's event list (`add_event` each)."""
+        for e in events:
+            e = dict(e)
+            self.add_event(e.pop("t"), e.pop("name"), **e)
+
     @property
     def n_frames(self) -> int:
         return self.columns["frames/t"].rows

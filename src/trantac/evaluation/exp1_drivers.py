@@ -67,11 +67,12 @@ class DemonstratorDriver:
     one-step chunks of its action on each frame's observation. Run with policy_hz = 24 and
     no ensembling, it shows whether the runtime keeps what the demonstrations did."""
 
-    def __init__(self, world, seed: int = 0):
+    def __init__(self, world, seed: int = 0, demo=None):
+        """demo: the InsertionDemonstrator to drive (default one with its default config)."""
         from trantac.demonstrators.insertion import InsertionDemonstrator
 
         self.config = DRIVER_SENSES
-        self.world, self.demo, self.seed = world, InsertionDemonstrator(), seed
+        self.world, self.demo, self.seed = world, demo or InsertionDemonstrator(), seed
 
     def reset(self):
         self.started, self.obs = False, None

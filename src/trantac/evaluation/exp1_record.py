@@ -26,39 +26,29 @@ from types import SimpleNamespace
 import numpy as np
 
 from trantac.data.writer import EpisodeStore
+from trantac.evaluation.exp1_drivers import DemonstratorDriver
 
 
-class _RecordingDemonstrator:
-    """The demonstrator as a 24 Hz 'policy' (`DemonstratorDriver`) that also writes each
-    call's frame: the observation the loop assembled and the command it answered with."""
+class _RecordingDemonstrator(DemonstratorDriver):
+    """The demonstrator as a 24 Hz 'policy' that also writes each call's frame: the
+    observation the loop assembled and the command it answered with."""
 
-    def __init__(self, world, demo, writer, images: bool):
+    def __init__(self, world, demo, writer, images: bool, seed: int):
+        super().__init__(world, seed=seed, demo=demo)
         # what the rollout wires up: the camera only when images are recorded
         self.config = SimpleNamespace(uses_vision=images, uses_imu=True, uses_force=True)
-        self.world, self.demo, self.writer, self.images = world, demo, writer, images
-        self.seed = 0
-        self.obs: dict | None = None
-        self.started = False
-
-    def reset(self) -> None:
-        self.started, self.obs = False, None
-
-    def observe(self, obs) -> None:
-        self.obs = obs
+        self.writer, self.images = writer, images
 
     def predict_chunk(self) -> np.ndarray:
+        chunk = super().predict_chunk()
         w, obs = self.world, self.obs
-        if not self.started:
-            self.demo.reset(self.seed, obs, w.privileged(), w.frame_dt, w.gripper_command())
-            self.started = True
-        action = np.asarray(self.demo.act(obs, w.privileged(), w.time), dtype=np.float32)
         pos, quat = w.ee_pose()
         img = None
         if self.images:
             img = np.rint(obs["observation.image.wrist"] * 255.0).astype(np.uint8).transpose(1, 2, 0)
         self.writer.add_frame(float(w.time), ee_pos=pos, ee_quat=quat, wrench=obs["observation.state.wrench"],
-                              gripper=float(w.gripper_width()), action=action, action_t=float(w.time), image=img)
-        return action[None]
+                              gripper=float(w.gripper_width()), action=chunk[0], action_t=float(w.time), image=img)
+        return chunk
 
 
 def loop_recording_config(task: str, max_duration_s: float = 40.0):
@@ -89,17 +79,14 @@ def record_loop_episode(store: EpisodeStore, env, agent, meta: dict, images: boo
     wc = world.cfg
     cfg = loop_recording_config(meta["task"])
     w = store.episode(meta, image_shape=(wc.image_height, wc.image_width) if images else None)
-    driver = _RecordingDemonstrator(world, agent, w, images)
-    driver.seed = int(meta["seed"])
+    driver = _RecordingDemonstrator(world, agent, w, images, seed=int(meta["seed"]))
     try:
         res = run_exp1_rollout(env, driver, Exp1Spec(meta["task"], 0, int(meta["seed"])), cfg,
                                on_imu=w.add_imu_batch)
     except BaseException:
         w.abort()
         raise
-    for e in agent.events:
-        e = dict(e)
-        w.add_event(e.pop("t"), e.pop("name"), **e)
+    w.add_events(agent.events)
     w.meta.update({"success": res.success, "max_contact_force_n": res.max_contact_force_n,
                    "duration_s": res.time_s, "final_stage": res.final_stage, "outcome": res.outcome,
                    "max_wrist_force_n": res.max_wrist_force_n,
