@@ -56,3 +56,27 @@ def test_collect_through_the_control_loop_records_the_loops_stream(tmp_path):
     assert ep.frames["image"].shape[1:] == (96, 96, 3)
     # the loop tracks the commands: the hand ends within a few mm of the last command
     assert np.linalg.norm(ep.frames["ee_pos"][-1] - ep.frames["action"][-2, :3]) < 5e-3
+
+
+def test_disturbed_collection_records_the_demonstrators_command_and_the_way_back(tmp_path, capsys):
+    """--perturb MM: the hand wanders off the recorded commands in the air (the store keeps
+    the demonstrator's own), the demonstration still succeeds, and the store says how it
+    was disturbed; a disturbance that is no longer one is refused."""
+    def lag(perturb: str) -> tuple[float, dict]:
+        out = tmp_path / f"usb_{perturb}.zarr"
+        assert main(["collect", "--task", "usb", "--episodes", "1", "--seed", "3", "--no-images", "--quiet",
+                     "--perturb", perturb, "--out", str(out)]) == 0
+        ep = EpisodeReader(out).load(0)
+        assert ep.meta["success"] and ep.meta["max_contact_force_n"] <= 5.0
+        close_t = next(e["t"] for e in ep.events if e["name"] == "close_command")
+        before = ep.frames["t"][1:] < close_t
+        gap = np.linalg.norm(ep.frames["ee_pos"][1:] - ep.frames["action"][:-1, :3], axis=1)[before]
+        return float(gap.max()), ep.meta
+
+    plain, meta0 = lag("0")
+    disturbed, meta = lag("6")
+    assert meta0["demonstrator"]["perturb"]["std"] == 0.0 and meta["demonstrator"]["perturb"]["std"] == 0.006
+    assert disturbed > plain + 2e-3, (plain, disturbed)
+    assert main(["collect", "--task", "usb", "--episodes", "1", "--perturb", "50", "--quiet",
+                 "--out", str(tmp_path / "bad.zarr")]) == 2
+    assert "perturb" in capsys.readouterr().err

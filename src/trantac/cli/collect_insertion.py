@@ -21,6 +21,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--through-loop", action="store_true",
                    help="record through the runtime's control loop (250 Hz targets, admittance, safety) "
                    "instead of the env's per-frame ramps: the windows a policy then sees in closed loop")
+    g.add_argument("--perturb", type=float, default=0.0, metavar="MM",
+                   help="disturb the executed command by this standard deviation (mm per horizontal axis, "
+                   "upwards only in z) while the hand moves in the air; the store keeps the demonstrator's "
+                   "own command, so the demonstrations show the way back onto the path (default 0: none)")
     g.add_argument("--no-contact-strategy", action="store_true",
                    help="with --evaluate-demonstrator: the ablation that goes straight down and pushes")
     g.add_argument("--both-strategies", action="store_true",
@@ -34,7 +38,14 @@ def _clearances(text: str) -> list[float]:
     return values
 
 
+def _perturb_m(mm: float) -> float:
+    if not 0 <= mm <= 20:
+        raise SystemExit(f"trantac collect: --perturb must be mm in [0, 20] (a disturbance, not a new task), got {mm}")
+    return mm * 1e-3
+
+
 def run_insertion(args) -> int:
+    _perturb_m(args.perturb)
     if args.evaluate_demonstrator:
         return _evaluate(args)
     if not args.out:
@@ -43,7 +54,7 @@ def run_insertion(args) -> int:
 
     cfg = InsertionCollectConfig(task=args.task, episodes=args.episodes, images=not args.no_images,
                                  base_seed=args.seed, clearance=_clearances(args.clearance)[0],
-                                 keep_failures=args.keep_failures)
+                                 keep_failures=args.keep_failures, perturb_mm=args.perturb)
     from trantac.cli.collect import print_collected
 
     collect = collect_insertion
@@ -58,8 +69,12 @@ def _evaluate(args) -> int:
 
     strategies = [True, False] if args.both_strategies else [not args.no_contact_strategy]
     seed = HELD_OUT_SEED if args.seed == 0 else args.seed
+    from trantac.demonstrators.insertion import InsertionDemoConfig
+    from trantac.demonstrators.perturb import PerturbConfig
+
+    demo = InsertionDemoConfig(perturb=PerturbConfig(std=_perturb_m(args.perturb)))
     results = [evaluate_task(args.task, episodes=args.episodes, seed_base=seed, clearance=c,
-                             contact_strategy=s, progress=not args.quiet)
+                             contact_strategy=s, cfg=demo, progress=not args.quiet)
                for c in _clearances(args.clearance) for s in strategies]
     print(f"held-out seeds {seed}..{seed + args.episodes - 1} per row (--seed 0 means {HELD_OUT_SEED})")
     print(format_results(results))

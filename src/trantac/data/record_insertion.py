@@ -35,6 +35,9 @@ class InsertionCollectConfig:
     # that the demonstrations hold the still, open start a policy's rollout begins with
     # (InsertionDemoConfig.start_wait_frames)
     start_wait_frames: tuple[int, int] = (5, 24)
+    # mm, per horizontal axis: the executed command wanders off the demonstrator's while the
+    # hand moves in the air, and the store keeps the demonstrator's (demonstrators/perturb.py)
+    perturb_mm: float = 0.0
 
     def __post_init__(self) -> None:
         from trantac.demonstrators.insertion_eval import TASKS
@@ -43,8 +46,19 @@ class InsertionCollectConfig:
             raise ValueError(f"unknown task {self.task!r}; choose from {TASKS}")
         if self.episodes < 1 or self.retries < 0:
             raise ValueError("episodes must be >= 1 and retries >= 0")
+        if not 0 <= self.perturb_mm <= 20:
+            raise ValueError(f"perturb_mm must be in [0, 20] mm, got {self.perturb_mm}")
         if not 0 < self.clearance < 0.01:
             raise ValueError(f"clearance must be in (0, 10 mm) per side, got {self.clearance}")
+
+
+def demonstrator_config(cfg: InsertionCollectConfig):
+    """The demonstrator a collection runs: its defaults, with the collection's start wait
+    and disturbance."""
+    from trantac.demonstrators.insertion import InsertionDemoConfig
+    from trantac.demonstrators.perturb import PerturbConfig
+
+    return InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames, perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3))
 
 
 def _meta(cfg: InsertionCollectConfig, env, seed: int, agent) -> dict:
@@ -79,12 +93,12 @@ def collect_insertion(out: str | os.PathLike, cfg: InsertionCollectConfig, progr
     `trantac.evaluation.exp1_record.record_loop_episode`); `label` tags the progress bar."""
     from tqdm import tqdm
 
-    from trantac.demonstrators.insertion import InsertionDemoConfig, InsertionDemonstrator
+    from trantac.demonstrators.insertion import InsertionDemonstrator
     from trantac.demonstrators.insertion_eval import make_task_env
 
     record_episode = record_episode or record_insertion_episode
     env = make_task_env(cfg.task, render=cfg.images, clearance=cfg.clearance)
-    agent = InsertionDemonstrator(InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames))
+    agent = InsertionDemonstrator(demonstrator_config(cfg))
     t0 = time.perf_counter()
     stats = {"committed": 0, "dropped": 0, "failures_kept": 0, "max_contact_force_n": 0.0}
     with EpisodeStore(out) as store:

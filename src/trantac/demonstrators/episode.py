@@ -85,6 +85,7 @@ def run_with_options(env, agent: Agent, seed: int, options: dict | None = None,
     t0 = float(info["time"])
     imu = u.last_imu
     action = None
+    executed = getattr(agent, "executed", None)
     while True:
         priv = info["privileged"]
         fmax = max(fmax, float(priv["contact_force"]))
@@ -97,7 +98,8 @@ def run_with_options(env, agent: Agent, seed: int, options: dict | None = None,
         frames += 1
         if finished:
             break
-        obs, _r, terminated, truncated, info = env.step(action)
+        # a disturbed demonstrator (demonstrators/perturb.py) executes other than it records
+        obs, _r, terminated, truncated, info = env.step(executed(action) if executed else action)
         imu = u.last_imu
     return Outcome(
         success=bool(info["is_success"]), frames=frames, duration_s=float(info["time"]) - t0,

@@ -24,6 +24,9 @@ felt while the object is still well above it is taken for the sensor's noise.
 down at its estimate and pushes (force-bounded) until it is in, or gives up after
 `push_patience` without progress. It measures what the strategy is worth.
 
+`cfg.perturb` disturbs what is executed, never what is recorded (perturb.py): `act`
+returns the demonstrator's command, `executed(command)` the command the hand is sent.
+
 Human-like variability, seeded per episode: speeds, pauses, reaction time, the side of the
 touch searched first, and a 6-10 Hz tremor of a few micrometres on the target.
 
@@ -37,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from trantac.demonstrators.detect import ContactDetector, DetectorConfig, contact_signature
+from trantac.demonstrators.perturb import CommandPerturbation, PerturbConfig
 from trantac.demonstrators.scene import SceneEstimate, rot_z, wrap, yaw_of
 from trantac.demonstrators.scripted import draw_tremor, tremor_at
 from trantac.demonstrators.touch_search import TouchSearch, peck_points
@@ -119,6 +123,8 @@ class InsertionDemoConfig:
     tremor_hz: tuple[float, float] = (6.0, 10.0)
     max_time: float = 40.0  # s: give up (the env's time limit)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
+    # the disturbance of the executed command while moving in the air (perturb.py; std 0: none)
+    perturb: PerturbConfig = field(default_factory=PerturbConfig)
 
     def __post_init__(self) -> None:
         for name in ("hole_error", "grasp_error", "reach_speed", "lift_speed", "carry_speed", "descend_speed",
@@ -176,6 +182,9 @@ class InsertionDemonstrator:
         self._pushed = 0
         self._to("wait", self.wait) if self.wait else self._to("reach")
         self._goal = self._reach_goal(above=True)
+        self._remaining = 0.0  # m the target still has to go to its goal this frame (0: arrived, or not moving)
+        self.perturbation = CommandPerturbation(c.perturb)
+        self.perturbation.reset(seed, frame_dt)
 
     def _draw_style(self, rng: np.random.Generator) -> None:
         c = self.cfg
@@ -216,6 +225,7 @@ class InsertionDemonstrator:
         step = min(n, max(self.speed, 1e-4) * self.dt)
         if n > 0:
             self.target = self.target + d / n * step
+        self._remaining = n - step
         return n - step
 
     def _turn_to(self, R_goal: np.ndarray) -> float:
@@ -280,11 +290,23 @@ class InsertionDemonstrator:
         if self.t > self.cfg.max_time and self.stage not in ("hold", "done", "failed"):
             self._event("timeout")
             self._to("failed")
+        self._remaining = 0.0
+        stage = self.stage
         getattr(self, f"_stage_{self.stage}")(pos, R_meas, self._wf, touched, left, right)
         if self.stage in ("search", "insert", "push", "unjam", "react"):
             self._guard(self._wf)
         self._prev_imu = (left, right)
+        self.perturbation.step(stage in self.cfg.perturb.stages and self.stage == stage and self._remaining > 0)
         return self._action()
+
+    def executed(self, command: np.ndarray) -> np.ndarray:
+        """The command the hand is sent for `command` (this frame's `act`): with the
+        disturbance's offset on the position, the command itself without one."""
+        if not self.perturbation.enabled:
+            return command
+        out = np.array(command, dtype=np.float32, copy=True)
+        out[:3] += self.perturbation.offset.astype(np.float32)
+        return out
 
     def _guard(self, wrench: np.ndarray) -> None:
         if np.linalg.norm(wrench[:3] - self._w0[:3]) > self.cfg.max_force:

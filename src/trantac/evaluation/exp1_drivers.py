@@ -64,7 +64,8 @@ class HostilePress(PrivilegedReplay):
 
 class DemonstratorDriver:
     """The Experiment 1 demonstrator (it records the demonstrations) as a 24 Hz 'policy':
-    one-step chunks of its action on each frame's observation. Run with policy_hz = 24 and
+    one-step chunks of its action on each frame's observation (the executed one, where the
+    demonstrator disturbs its commands; `command` is its own). Run with policy_hz = 24 and
     no ensembling, it shows whether the runtime keeps what the demonstrations did."""
 
     def __init__(self, world, seed: int = 0, demo=None):
@@ -85,4 +86,5 @@ class DemonstratorDriver:
         if not self.started:
             self.demo.reset(self.seed, self.obs, w.privileged(), w.frame_dt, w.gripper_command())
             self.started = True
-        return np.asarray(self.demo.act(self.obs, w.privileged(), w.time), dtype=np.float32)[None]
+        self.command = np.asarray(self.demo.act(self.obs, w.privileged(), w.time), dtype=np.float32)
+        return np.asarray(self.demo.executed(self.command), dtype=np.float32)[None]

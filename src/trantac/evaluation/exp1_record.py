@@ -31,7 +31,8 @@ from trantac.evaluation.exp1_drivers import DemonstratorDriver
 
 class _RecordingDemonstrator(DemonstratorDriver):
     """The demonstrator as a 24 Hz 'policy' that also writes each call's frame: the
-    observation the loop assembled and the command it answered with."""
+    observation the loop assembled and the demonstrator's own command (a disturbed
+    demonstrator executes another, demonstrators/perturb.py)."""
 
     def __init__(self, world, demo, writer, images: bool, seed: int):
         super().__init__(world, seed=seed, demo=demo)
@@ -47,7 +48,7 @@ class _RecordingDemonstrator(DemonstratorDriver):
         if self.images:
             img = np.rint(obs["observation.image.wrist"] * 255.0).astype(np.uint8).transpose(1, 2, 0)
         self.writer.add_frame(float(w.time), ee_pos=pos, ee_quat=quat, wrench=obs["observation.state.wrench"],
-                              gripper=float(w.gripper_width()), action=chunk[0], action_t=float(w.time), image=img)
+                              gripper=float(w.gripper_width()), action=self.command, action_t=float(w.time), image=img)
         return chunk
 
 
