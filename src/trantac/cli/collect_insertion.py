@@ -25,6 +25,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="disturb the executed command by this standard deviation (mm per horizontal axis, "
                    "upwards only in z) while the hand moves in the air; the store keeps the demonstrator's "
                    "own command, so the demonstrations show the way back onto the path (default 0: none)")
+    g.add_argument("--dagger", metavar="POLICY_DIR",
+                   help="the trained policy drives each episode through the control loop until a hand-over "
+                   "drawn in --handover, the demonstrator after; every frame is labelled with the "
+                   "demonstrator's command (DAgger: demonstrations from the policy's own states)")
+    g.add_argument("--handover", default="1,6", metavar="S,S",
+                   help="with --dagger: the range (s after the start) the hand-over is drawn from (default 1,6)")
     g.add_argument("--no-contact-strategy", action="store_true",
                    help="with --evaluate-demonstrator: the ablation that goes straight down and pushes")
     g.add_argument("--both-strategies", action="store_true",
@@ -36,6 +42,16 @@ def _clearances(text: str) -> list[float]:
     if not values or any(not 0 < v < 0.01 for v in values):
         raise SystemExit(f"trantac collect: --clearance must be mm values in (0, 10), got {text!r}")
     return values
+
+
+def _handover(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in str(text).split(","))
+    except ValueError:
+        raise SystemExit(f"trantac collect: --handover must be two seconds, low,high, got {text!r}") from None
+    if not 0 <= lo <= hi:
+        raise SystemExit(f"trantac collect: --handover must be 0 <= low <= high, got {text!r}")
+    return lo, hi
 
 
 def _perturb_m(mm: float) -> float:
@@ -60,6 +76,12 @@ def run_insertion(args) -> int:
     collect = collect_insertion
     if args.through_loop:
         from trantac.evaluation.exp1_record import collect_through_loop as collect
+    if args.dagger:
+        from functools import partial
+
+        from trantac.evaluation.exp1_dagger import collect_dagger
+
+        collect = partial(collect_dagger, policy_dir=args.dagger, handover_s=_handover(args.handover))
     print_collected(args.out, collect(args.out, cfg, progress=not args.quiet))
     return 0
 

@@ -70,9 +70,10 @@ class _Outcome:  # what record_with_retries reads of an attempt
     max_contact_force: float
 
 
-def record_loop_episode(store: EpisodeStore, env, agent, meta: dict, images: bool):
+def record_loop_episode(store: EpisodeStore, env, agent, meta: dict, images: bool, make_driver=None):
     """One demonstration through the control loop into a new writer; returns (writer not
-    yet committed, outcome)."""
+    yet committed, outcome). `make_driver(world, demo, writer, images, seed)` builds what
+    drives the loop (default the demonstrator alone; `exp1_dagger` hands over from a policy)."""
     from trantac.evaluation.exp1_protocol import Exp1Spec
     from trantac.evaluation.exp1_rollout import run_exp1_rollout
 
@@ -80,7 +81,7 @@ def record_loop_episode(store: EpisodeStore, env, agent, meta: dict, images: boo
     wc = world.cfg
     cfg = loop_recording_config(meta["task"])
     w = store.episode(meta, image_shape=(wc.image_height, wc.image_width) if images else None)
-    driver = _RecordingDemonstrator(world, agent, w, images, seed=int(meta["seed"]))
+    driver = (make_driver or _RecordingDemonstrator)(world, agent, w, images, int(meta["seed"]))
     try:
         res = run_exp1_rollout(env, driver, Exp1Spec(meta["task"], 0, int(meta["seed"])), cfg,
                                on_imu=w.add_imu_batch)
