@@ -11,7 +11,8 @@ from trantac.policy.config import GRIPPER_KEY, VARIANTS
 from trantac.policy.fast import OrtModule, _UnfoldConv1d, lowered_unet
 from trantac.training.distill import student_config
 
-CASES = [(v, {}) for v in sorted(VARIANTS)] + [("vision", {"gripper_state": True})]
+CASES = [(v, {}) for v in sorted(VARIANTS)] + [("vision", {"gripper_state": True})] + [
+    (v, {"waypoint_aux_weight": 1.0, "waypoint_condition": True}) for v in ("vision", "trantac")]
 
 
 def _policy(variant, student=False, **kw):

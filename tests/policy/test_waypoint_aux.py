@@ -104,3 +104,24 @@ def test_no_head_by_default_nor_without_a_camera():
     assert not hasattr(DiffusionPolicy(tiny_config("tactile", waypoint_aux_weight=1.0)), "waypoint_head")
     with pytest.raises(ValueError, match="waypoint_aux"):
         tiny_config("vision", waypoint_aux_weight=-1.0)
+
+
+def test_the_estimate_conditions_the_unet_and_only_its_own_loss_trains_the_head():
+    """waypoint_condition: the head's (detached) estimate is the condition's last three
+    numbers; the diffusion loss reaches the camera encoder but not the head."""
+    cfg = tiny_config("trantac", waypoint_aux_weight=1.0, waypoint_condition=True)
+    torch.manual_seed(0)
+    pol = DiffusionPolicy(cfg)
+    batch = _batch(cfg)
+    with torch.no_grad():
+        cond = pol.encode_obs(batch)
+        est = pol.waypoint_offsets(batch) / cfg.waypoint_aux_scale
+    plain = DiffusionPolicy(tiny_config("trantac", waypoint_aux_weight=1.0))
+    assert cond.shape[1] == plain.global_cond_dim + 3 == pol.global_cond_dim
+    torch.testing.assert_close(cond[:, -3:], est)
+    pol.zero_grad()
+    pol.unet(torch.randn(2, 16, 10), torch.tensor([3, 40]), pol.encode_obs(batch)).square().sum().backward()
+    assert all(p.grad is None or not p.grad.any() for p in pol.waypoint_head.parameters())
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in pol.vision.parameters())
+    with pytest.raises(ValueError, match="waypoint head"):
+        tiny_config("trantac", waypoint_condition=True)

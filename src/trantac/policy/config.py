@@ -155,6 +155,13 @@ class PolicyConfig:
     # label is dense (every frame has one) and comes from the demonstrations.
     waypoint_aux_weight: float = 0.0
     waypoint_aux_scale: float = 0.01
+    # The waypoint head's estimate (detached, in units of waypoint_aux_scale) appended to
+    # the U-Net's condition (needs the head). The head finds the part (a few mm in closed
+    # loop on usb), yet the action head trained beside it descends without moving towards
+    # it (12-16 mm off at the grasp height): given the estimate as an input, "where the grasp
+    # is from here" is one linear read away instead of buried in the fused features.
+    # Detached, so that the diffusion loss cannot trade the estimate's accuracy for its own.
+    waypoint_condition: bool = False
     # Vision encoder: "resnet18" (GroupNorm, loads torchvision weights) or "small".
     vision_backbone: str = "small"
     vision_dim: int = 64  # per-frame feature (paper: 512)
@@ -239,6 +246,8 @@ class PolicyConfig:
             raise ValueError("touch_aux_weight must be >= 0 and touch_aux_threshold > 0")
         if self.waypoint_aux_weight < 0 or self.waypoint_aux_scale <= 0:
             raise ValueError("waypoint_aux_weight must be >= 0 and waypoint_aux_scale > 0")
+        if self.waypoint_condition and not self.has_waypoint_head:
+            raise ValueError("waypoint_condition needs the waypoint head: a camera variant with waypoint_aux_weight > 0")
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
 

@@ -79,7 +79,7 @@ class DiffusionPolicy(nn.Module):
             obs_dim = cfg.obs_feature_dim
         elif cfg.uses_vision:
             obs_dim = cfg.obs_horizon * cfg.vision_dim
-        self.global_cond_dim = obs_dim + cfg.obs_horizon * (cfg.pose_dim + cfg.gripper_state)
+        self.global_cond_dim = obs_dim + cfg.obs_horizon * (cfg.pose_dim + cfg.gripper_state) + 3 * cfg.waypoint_condition
         if cfg.uses_imu and cfg.touch_aux_weight > 0:  # see PolicyConfig.touch_aux_weight
             n_in = cfg.obs_horizon * len(IMU_KEYS) * cfg.imu_dim
             self.touch_head = nn.Sequential(nn.Linear(n_in, 128), nn.Mish(), nn.Linear(128, len(TOUCH_CLASSES)))
@@ -260,6 +260,8 @@ class DiffusionPolicy(nn.Module):
         state = [pose.flatten(1)]
         if cfg.gripper_state:  # (B, To, 1) measured opening, m
             state.append(self.normalizer.normalize(GRIPPER_KEY, self._check(obs, GRIPPER_KEY, (1,))).flatten(1))
+        if cfg.waypoint_condition:  # see PolicyConfig.waypoint_condition
+            state.append(self.waypoint_head(parts[0][:, -1, 0]).detach())
         return torch.cat([*feats, *state], dim=-1), imu_tok
 
     # ---------------------------------------------------------------- training
