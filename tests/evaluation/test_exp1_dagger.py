@@ -10,7 +10,7 @@ import numpy as np
 from trantac.data.check import check_store
 from trantac.data.reader import EpisodeReader
 from trantac.data.record_insertion import InsertionCollectConfig, collect_insertion
-from trantac.evaluation.exp1_dagger import dagger_recorder
+from trantac.evaluation.exp1_dagger import LABEL_STEP_M, dagger_recorder
 
 BESIDE = np.array([8e-3, 0.0, 0.0])
 
@@ -48,6 +48,11 @@ def test_the_policy_drives_until_the_handover_and_every_frame_has_the_demonstrat
     t = ep.frames["t"] - ep.frames["t"][0]
     pos, label = ep.frames["ee_pos"], ep.frames["action"][:, :3]
     driven = (t > 1.0) & (t < 1.5)
-    # while the policy drove, the hand was where it sent it, not where the labels point
-    assert np.linalg.norm(pos[driven][:, :2] - label[driven][:, :2], axis=1).min() > 4e-3
+    # while the policy drove, the hand was where it sent it, 8 mm off the plan, and each
+    # label leads it one reach step towards the demonstrator's target, not all the way
+    lead = np.linalg.norm(pos[driven] - label[driven], axis=1)
+    assert np.all(lead <= LABEL_STEP_M + 1e-6) and lead.min() > 0.9 * LABEL_STEP_M
+    # after the hand-over the hand comes back at no more than that step per frame
+    after = (t > 1.6) & (t < 2.2)
+    assert np.linalg.norm(np.diff(pos[after], axis=0), axis=1).max() < 2.5 * LABEL_STEP_M
     assert int(1.5 * 24) - 1 <= policy.calls <= int(1.5 * 24) + 1  # and was not asked after the hand-over

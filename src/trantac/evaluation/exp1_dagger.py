@@ -4,15 +4,17 @@ the start until a hand-over time drawn per episode; from then on the demonstrato
 Every frame is labelled with the demonstrator's command, whoever drove, so that the store
 holds the states the policy drifts into (the hand beside the part at the grasp height, a
 grasp off the shell's centre) with the command that leads out of them, and then the
-demonstrator's way to a finished insertion from there.
+demonstrator's way to a finished insertion from there. Where the hand is off the
+demonstrator's plan the label leads it by at most a reach's frame step (`LABEL_STEP_M`)
+towards the demonstrator's target, not all the way to it.
 
 The demonstrator plans from its scene estimate at the episode's start and follows the
 measured hand only at its arrival checks, so while the policy drives its target waits at
 the next goal of its plan and each label points there. At the hand-over the hand is
 wherever the policy left it: the executed command is the demonstrator's plus the offset
 the hand had from it, and that offset decays with `PerturbConfig.settle_tau`, as a
-disturbed demonstration's does (demonstrators/perturb.py), so that the hand is not
-yanked. The hand-over is drawn before the grasp closes (`handover_s`): after a grasp the
+disturbed demonstration's does (demonstrators/perturb.py), but by at most a label's step
+per frame, so that the hand is not yanked. The hand-over is drawn before the grasp closes (`handover_s`): after a grasp the
 policy made the demonstrator's plan no longer matches the scene.
 
 The store, the seeds, the retries and the loop are those of `exp1_record` (a failed
@@ -27,6 +29,10 @@ import numpy as np
 from trantac.evaluation.exp1_record import _RecordingDemonstrator, record_loop_episode
 
 HANDOVER_S = (1.0, 6.0)  # s after the start: the policy's reach, descent and close
+# m per frame (36 mm/s at 24 Hz, the demonstrator's reach speed): how far a label may lead
+# the hand while the hand is off the demonstrator's plan
+LABEL_STEP_M = 1.5e-3
+OFF_PLAN_M = 1e-3  # m: after the hand-over, the hand is off the plan while its offset is over this
 
 
 class _DaggerDriver(_RecordingDemonstrator):
@@ -46,6 +52,20 @@ class _DaggerDriver(_RecordingDemonstrator):
         self.policy.reset()
         self.t0, self.offset, self.handed_over = None, np.zeros(3), False
 
+    def label(self, pos: np.ndarray) -> np.ndarray:
+        """The demonstrator's command, its position brought to within LABEL_STEP_M of the
+        hand while the hand is off its plan: the policy may leave the hand tens of mm from
+        the plan's next goal (17-139 mm at the hand-over on usb), and a policy trained on
+        labels that far ahead of the hand commands jumps of that size. Led by a step, the
+        label is the way to the goal at the demonstrator's own reach speed."""
+        out = np.array(self.command, dtype=np.float32, copy=True)
+        gap = np.asarray(out[:3], float) - np.asarray(pos, float)
+        n = float(np.linalg.norm(gap))
+        off_plan = not self.handed_over or float(np.linalg.norm(self.offset)) > OFF_PLAN_M
+        if off_plan and n > LABEL_STEP_M:
+            out[:3] = (np.asarray(pos, float) + gap * (LABEL_STEP_M / n)).astype(np.float32)
+        return out
+
     def observe(self, obs):
         self.policy.observe(obs)
         w = self._demo_window
@@ -62,7 +82,11 @@ class _DaggerDriver(_RecordingDemonstrator):
         if not self.handed_over:
             self.handed_over = True
             self.demo._event("handover", offset_m=float(np.linalg.norm(self.offset)))
-        self.offset *= np.exp(-self.world.frame_dt / self.demo.cfg.perturb.settle_tau)
+        # the offset decays as a disturbed demonstration's, at most a label's step per frame
+        n = float(np.linalg.norm(self.offset))
+        if n > 0:
+            shrink = min(n * (1 - np.exp(-self.world.frame_dt / self.demo.cfg.perturb.settle_tau)), LABEL_STEP_M)
+            self.offset *= 1 - shrink / n
         out = np.asarray(demo, dtype=np.float32).copy()
         out[:3] += self.offset.astype(np.float32)
         return out[None]

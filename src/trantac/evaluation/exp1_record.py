@@ -48,8 +48,13 @@ class _RecordingDemonstrator(DemonstratorDriver):
         if self.images:
             img = np.rint(obs["observation.image.wrist"] * 255.0).astype(np.uint8).transpose(1, 2, 0)
         self.writer.add_frame(float(w.time), ee_pos=pos, ee_quat=quat, wrench=obs["observation.state.wrench"],
-                              gripper=float(w.gripper_width()), action=self.command, action_t=float(w.time), image=img)
+                              gripper=float(w.gripper_width()), action=self.label(pos), action_t=float(w.time),
+                              image=img)
         return chunk
+
+    def label(self, pos: np.ndarray) -> np.ndarray:
+        """The command recorded for this frame (the hand at `pos`): the demonstrator's."""
+        return self.command
 
 
 def loop_recording_config(task: str, max_duration_s: float = 40.0):
