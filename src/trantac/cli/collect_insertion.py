@@ -55,8 +55,11 @@ def _handover(text: str) -> tuple[float, float]:
 
 
 def _perturb_m(mm: float) -> float:
-    if not 0 <= mm <= 20:
-        raise SystemExit(f"trantac collect: --perturb must be mm in [0, 20] (a disturbance, not a new task), got {mm}")
+    from trantac.demonstrators.perturb import MAX_STD_M
+
+    if not 0 <= mm * 1e-3 <= MAX_STD_M:
+        raise SystemExit(f"trantac collect: --perturb must be mm in [0, {1e3 * MAX_STD_M:g}] "
+                         f"(a disturbance, not a new task), got {mm}")
     return mm * 1e-3
 
 

@@ -46,8 +46,9 @@ class InsertionCollectConfig:
             raise ValueError(f"unknown task {self.task!r}; choose from {TASKS}")
         if self.episodes < 1 or self.retries < 0:
             raise ValueError("episodes must be >= 1 and retries >= 0")
-        if not 0 <= self.perturb_mm <= 20:
-            raise ValueError(f"perturb_mm must be in [0, 20] mm, got {self.perturb_mm}")
+        from trantac.demonstrators.perturb import PerturbConfig
+
+        PerturbConfig(std=self.perturb_mm * 1e-3)  # its bounds are the disturbance's own
         if not 0 < self.clearance < 0.01:
             raise ValueError(f"clearance must be in (0, 10 mm) per side, got {self.clearance}")
 

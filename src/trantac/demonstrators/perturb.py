@@ -14,8 +14,9 @@ through a first-order low-pass of the same time constant, scaled to the standard
 `std`. An Ornstein-Uhlenbeck process alone moves by std * sqrt(2 dt / tau) in a frame
 (1.5 mm at 4 mm, 0.6 s, 24 Hz): a jerk the tips would ring at and the part could slip
 under. Filtered, a frame's step is 0.27 mm rms and the offset's acceleration 0.08 m/s^2
-rms, 0.3 at most (the demonstrator's own speed ramps use 0.3). Vertically it only lifts the hand (a smooth |z|), so that a disturbed hand never
-pushes fingers or part into the table or the board. It runs only while the demonstrator
+rms, 0.3 at most (the demonstrator's own speed ramps use 0.3). Vertically it only lifts
+the hand (a smooth |z|), so that a disturbed hand never pushes fingers or part into the
+table or the board. It runs only while the demonstrator
 moves towards a goal in the air (reach, lift, carry); once its target has arrived there,
 or in any other stage, the offset decays with `settle_tau` and nothing new is drawn, so
 that the hand converges where the demonstrator sent it before the fingers close or the
@@ -29,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 AIR_STAGES = ("reach", "lift", "carry")
+MAX_STD_M = 0.02  # m: a larger offset is no longer a disturbance of the task but another task
 _Z_SOFT = 1e-3  # m: the |z| is smoothed below this, so that the lift has no kink at zero
 
 
@@ -43,8 +45,8 @@ class PerturbConfig:
     def __post_init__(self) -> None:
         if self.std < 0 or self.vertical < 0:
             raise ValueError(f"perturbation std and vertical scale must be >= 0, got {self.std}, {self.vertical}")
-        if self.std > 0.02:
-            raise ValueError(f"perturbation std {self.std} m is over 20 mm: a disturbance, not a new task")
+        if self.std > MAX_STD_M:
+            raise ValueError(f"perturbation std {self.std} m is over {1e3 * MAX_STD_M:g} mm: a disturbance, not a new task")
         if self.tau <= 0 or self.settle_tau <= 0:
             raise ValueError("tau and settle_tau must be positive")
 
@@ -91,4 +93,4 @@ class CommandPerturbation:
         return self.offset
 
 
-__all__ = ["AIR_STAGES", "CommandPerturbation", "PerturbConfig"]
+__all__ = ["AIR_STAGES", "MAX_STD_M", "CommandPerturbation", "PerturbConfig"]

@@ -14,8 +14,9 @@ the next goal of its plan and each label points there. At the hand-over the hand
 wherever the policy left it: the executed command is the demonstrator's plus the offset
 the hand had from it, and that offset decays with `PerturbConfig.settle_tau`, as a
 disturbed demonstration's does (demonstrators/perturb.py), but by at most a label's step
-per frame, so that the hand is not yanked. The hand-over is drawn before the grasp closes (`handover_s`): after a grasp the
-policy made the demonstrator's plan no longer matches the scene.
+per frame, so that the hand is not yanked. The hand-over is drawn before the grasp closes
+(`handover_s`): after a grasp the policy made, the demonstrator's plan no longer matches
+the scene.
 
 The store, the seeds, the retries and the loop are those of `exp1_record` (a failed
 episode is dropped and retried on another seed); the metadata adds `recorded_through:
@@ -117,9 +118,8 @@ def collect_dagger(out, cfg, policy_dir: str, handover_s: tuple[float, float] = 
     """`collect_insertion` (same config, same store) with the policy in `policy_dir` driving
     each episode until its hand-over."""
     from trantac.data.record_insertion import collect_insertion
-    from trantac.policy.runner import PolicyRunner
-
     from trantac.errors import UserError
+    from trantac.policy.runner import PolicyRunner
 
     if not cfg.images:
         raise UserError("--dagger records the camera the policy drives by: drop --no-images")
