@@ -19,6 +19,7 @@ def test_collect_records_a_valid_store_with_images(tmp_path):
     assert ep.meta["task"] == ep.meta["object"] == "usb" and ep.meta["success"]
     assert 1.0 <= ep.meta["delta_mm"] <= 2.0  # the hole estimate's error
     assert ep.meta["clearance_m"] == 0.25e-3 and ep.meta["max_contact_force_n"] <= 5.0
+    assert ep.meta["start_xy_range_m"] == 0.002  # the paper's start: the part below the open fingers
     assert ep.frames["image"].shape[1:] == (96, 96, 3)
     names = [e["name"] for e in ep.events]
     assert names.index("closing") < names.index("touch") < names.index("opening_found")

@@ -77,7 +77,7 @@ def test_start_distribution_is_the_configured_one():
                     math.atan2(*(w.data.xmat[w._b_obj].reshape(3, 3)[[1, 0], 0])))
         rel.append(p["object_pos"][:2] - p["hole_pos"][:2])
     offs, yaws, rel = np.array(offs), np.array(yaws), np.array(rel)
-    assert np.all(np.abs(offs[:, :2]) <= cfg.start_xy_range + 1e-6) and offs[:, :2].std() > 0.005
+    assert np.all(np.abs(offs[:, :2]) <= cfg.start_xy_range + 1e-6) and offs[:, :2].std() > 0.4 * cfg.start_xy_range
     assert np.all((offs[:, 2] >= 0.02 - 1e-6) & (offs[:, 2] <= 0.04 + 1e-6))
     assert np.all(np.abs(yaws) <= cfg.start_yaw_range + 1e-6) and yaws.std() > 0.03
     # the object-to-hole placement is fixed up to the jitter

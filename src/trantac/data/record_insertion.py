@@ -67,7 +67,8 @@ def _meta(cfg: InsertionCollectConfig, env, seed: int, agent) -> dict:
     wc = world.cfg
     return {
         "task": cfg.task, "object": cfg.task, "delta_mm": None, "direction": "none", "seed": int(seed),
-        "source": "scripted", "clearance_m": cfg.clearance, "imu_scale": np.asarray(world.imu_scale).tolist(),
+        "source": "scripted", "clearance_m": cfg.clearance, "start_xy_range_m": wc.start_xy_range,
+        "imu_scale": np.asarray(world.imu_scale).tolist(),
         "imu_rate_hz": wc.imu.rate_hz, "frame_rate_hz": wc.frame_hz, "imu_window": wc.imu_window,
         "image_hw": [wc.image_height, wc.image_width] if cfg.images else None,
         "demonstrator": dataclasses.asdict(agent.cfg), "created_unix": time.time(),
