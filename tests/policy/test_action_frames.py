@@ -96,3 +96,46 @@ def test_height_history_false_shows_the_latest_height_only():
     assert float(shown[0, 0, 2] - shown[0, 1, 2]) == pytest.approx(2e-3)
     np.testing.assert_allclose(hidden[0, :, 2].numpy(), float(pose[0, 1, 2]))  # both at the latest height
     torch.testing.assert_close(hidden[..., 3:], shown[..., 3:])
+
+
+@pytest.mark.parametrize("incremental", [False, True])
+def test_absolute_height_models_world_z_and_round_trips(incremental):
+    """The height is modelled as the absolute target, the lateral position as before."""
+    torch.manual_seed(1)
+    kw = dict(ee_frame=False, incremental_position=incremental, relative_rotation=False)
+    plain = DiffusionPolicy(make_config("proprio", "cpu", **kw))
+    model = DiffusionPolicy(make_config("proprio", "cpu", absolute_height=True, **kw))
+    pose = _pose(0.2)
+    action = torch.randn(1, 16, 10, dtype=torch.float64)
+    modelled = model.to_model_actions(action, pose)
+    torch.testing.assert_close(modelled[..., 2], action[..., 2], rtol=0, atol=0)
+    torch.testing.assert_close(modelled[..., [0, 1, *range(3, 10)]],
+                               plain.to_model_actions(action, pose)[..., [0, 1, *range(3, 10)]])
+    back = model.from_model_actions(modelled, pose)
+    torch.testing.assert_close(back, action, rtol=0, atol=1e-12)
+
+
+def test_absolute_height_bounds_the_target_by_the_demonstrated_heights():
+    """Fitted on actions that never go below 3.5 mm, the most extreme sample the clipped
+    sampler can draw ([-1, 1] after normalisation) targets no lower than that, whatever
+    the observed height; a relative step has no such floor."""
+    cfg = make_config("proprio", "cpu", ee_frame=False, absolute_height=True)
+    model = DiffusionPolicy(cfg)
+    poses = _pose(0.0).repeat(64, 1, 1)
+    poses[:, :, 2] = torch.linspace(0.0035, 0.045, 64, dtype=torch.float64)[:, None]
+    actions = torch.cat([poses[:, -1:, :9].repeat(1, 16, 1), torch.zeros(64, 16, 1, dtype=torch.float64)], -1)
+    actions[..., 2] -= torch.linspace(0, 2e-3, 16, dtype=torch.float64)  # descending, but
+    actions[..., 2] = actions[..., 2].clamp(min=0.0035)  # never below the grasp height
+    model.normalizer.fit({"action": model.action_stats(actions, poses), "observation.state.ee_pose":
+                          model.pose_stats(poses)})
+    lowest = -torch.ones(1, 16, 10)
+    low_pose = _pose(0.0, pos=(0.1, -0.2, -0.02)).float()  # the hand 23.5 mm below the grasp
+    targets = model.from_model_actions(model.normalizer.unnormalize("action", lowest), low_pose)
+    assert float(targets[..., 2].min()) >= 0.0035 - 1e-6
+
+
+def test_absolute_height_needs_world_frame_relative_positions():
+    with pytest.raises(ValueError, match="absolute_height"):
+        make_config("proprio", "cpu", ee_frame=True, absolute_height=True)
+    with pytest.raises(ValueError, match="absolute_height"):
+        make_config("proprio", "cpu", ee_frame=False, relative_position=False, absolute_height=True)

@@ -12,7 +12,8 @@ from trantac.policy.fast import OrtModule, _UnfoldConv1d, lowered_unet
 from trantac.training.distill import student_config
 
 CASES = [(v, {}) for v in sorted(VARIANTS)] + [("vision", {"gripper_state": True})] + [
-    (v, {"waypoint_aux_weight": 1.0, "waypoint_condition": True}) for v in ("vision", "trantac")]
+    (v, {"waypoint_aux_weight": 1.0, "waypoint_condition": True}) for v in ("vision", "trantac")] + [
+    ("trantac", {"gripper_state": True, "ee_frame": False, "absolute_height": True})]
 
 
 def _policy(variant, student=False, **kw):

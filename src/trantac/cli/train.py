@@ -84,7 +84,9 @@ def run(args: argparse.Namespace) -> int:
         overrides.update(vision_pretrained=args.vision_pretrained, vision_backbone="resnet18")
     try:
         overrides.update(_config_settings(args.config_set))
-        probe = make_config(args.policy, args.preset, **overrides)
+        # the probe only sets the dataset's horizons and windows; with the grasping changes
+        # in it (unless they are off) overrides that need them (absolute_height) validate
+        probe = make_config(args.policy, args.preset, grasping=args.grasping != "off", **overrides)
         episodes = [int(e) for e in args.episodes.split(",")] if args.episodes else None
         ds = WindowDataset.for_policy(args.dataset, probe, episodes=episodes, images=probe.uses_vision)
         grasping = {"on": True, "off": False}.get(args.grasping, ds.gripper_moves)

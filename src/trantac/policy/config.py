@@ -83,6 +83,14 @@ class PolicyConfig:
     # first are modelled with the finest resolution; offsets grow along the chunk to
     # several mm, and a normaliser shared by the rows left the first ones biased.
     incremental_position: bool = True
+    # Model the action's height (world z) as the absolute target instead of a step (world
+    # frame only: needs ee_frame=False). The action normaliser maps the demonstrations'
+    # range to [-1, 1] and the sampler clips there, so a target below every demonstrated
+    # height cannot be sampled: a grasping policy whose relative steps carried the hand on
+    # down through the grasp height (the same 1 mm step is in the data at every height)
+    # can only ask for heights the demonstrations went to. The lateral position stays
+    # relative and incremental (the part's and the port's place is the camera's to find).
+    absolute_height: bool = False
     # Model the action's rotation relative to the latest observed end-effector rotation
     # (R_latest^T R_target, as rot6d) instead of absolute. The slot's yaw, and so the
     # absolute rotation, differs per episode (+-0.6 rad) while the demonstrations never
@@ -246,6 +254,9 @@ class PolicyConfig:
             raise ValueError("touch_aux_weight must be >= 0 and touch_aux_threshold > 0")
         if self.waypoint_aux_weight < 0 or self.waypoint_aux_scale <= 0:
             raise ValueError("waypoint_aux_weight must be >= 0 and waypoint_aux_scale > 0")
+        if self.absolute_height and (self.ee_frame or not self.relative_position):
+            raise ValueError("absolute_height is the world z of relative world-frame positions: "
+                             "it needs ee_frame=False and relative_position=True")
         if self.waypoint_condition and not self.has_waypoint_head:
             raise ValueError("waypoint_condition needs the waypoint head: a camera variant with waypoint_aux_weight > 0")
         if not 0.0 <= self.dropout < 1.0:

@@ -435,6 +435,8 @@ class DiffusionPolicy(nn.Module):
         if self.config.incremental_position:  # row k - row k-1 (row -1: the latest position)
             delta = torch.diff(delta, dim=1, prepend=torch.zeros_like(delta[:, :1]))
         out[..., :3] = delta
+        if self.config.absolute_height:  # world z as it is (ee_frame is off)
+            out[..., 2] = action[..., 2]
         return out
 
     def from_model_actions(self, action: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
@@ -450,6 +452,8 @@ class DiffusionPolicy(nn.Module):
         if self.config.ee_frame:  # R delta: latest end-effector frame -> world
             delta = torch.einsum("bij,btj->bti", rot6d_to_mat(pose[:, -1, 3:9]).to(action.dtype), delta)
         out[..., :3] = delta + pose[:, -1:, :3].to(action.dtype)
+        if self.config.absolute_height:
+            out[..., 2] = action[..., 2]
         return out
 
     def to_model_pose(self, pose: torch.Tensor) -> torch.Tensor:
