@@ -139,3 +139,33 @@ def test_absolute_height_needs_world_frame_relative_positions():
         make_config("proprio", "cpu", ee_frame=True, absolute_height=True)
     with pytest.raises(ValueError, match="absolute_height"):
         make_config("proprio", "cpu", ee_frame=False, relative_position=False, absolute_height=True)
+
+
+def test_height_floor_clamps_targets_to_the_lowest_demonstrated_height(tmp_path):
+    """Relative steps that would carry the hand 5 mm below every demonstrated height stop
+    at the lowest one; higher targets and the lateral position are untouched; the floor
+    lives in the checkpoint."""
+    from trantac.policy.policy_dir import load_pretrained, save_pretrained
+
+    kw = dict(ee_frame=False, relative_rotation=False)
+    plain = DiffusionPolicy(make_config("proprio", "cpu", **kw))
+    model = DiffusionPolicy(make_config("proprio", "cpu", height_floor=True, **kw))
+    demos = torch.zeros(8, 16, 10, dtype=torch.float64)
+    demos[..., 2] = torch.linspace(0.0035, 0.05, 8, dtype=torch.float64)[:, None]
+    model.fit_height_floor(demos)
+    pose = _pose(0.0, pos=(0.1, -0.2, 0.006))  # 2.5 mm above the floor
+    steps = torch.zeros(1, 16, 10, dtype=torch.float64)
+    steps[..., 0] = 1e-4
+    steps[..., 2] = -0.5e-3  # 0.5 mm down per row: 8 mm over the chunk
+    free, floored = plain.from_model_actions(steps, pose), model.from_model_actions(steps, pose)
+    assert float(free[..., 2].min()) == pytest.approx(0.006 - 8e-3)
+    np.testing.assert_allclose(floored[..., 2].numpy(), np.maximum(free[..., 2].numpy(), 0.0035))
+    torch.testing.assert_close(floored[..., [0, 1]], free[..., [0, 1]])
+    poses = demos[:, :2, :9].clone()
+    model.normalizer.fit({"action": model.action_stats(demos, poses), "observation.state.ee_pose":
+                          model.pose_stats(poses)})
+    save_pretrained(model, tmp_path / "p")
+    loaded = load_pretrained(tmp_path / "p")
+    assert float(loaded.height_floor) == pytest.approx(0.0035)
+    with pytest.raises(ValueError, match="height floor"):
+        plain.fit_height_floor(demos)

@@ -13,13 +13,16 @@ from trantac.training.distill import student_config
 
 CASES = [(v, {}) for v in sorted(VARIANTS)] + [("vision", {"gripper_state": True})] + [
     (v, {"waypoint_aux_weight": 1.0, "waypoint_condition": True}) for v in ("vision", "trantac")] + [
-    ("trantac", {"gripper_state": True, "ee_frame": False, "absolute_height": True})]
+    ("trantac", {"gripper_state": True, "ee_frame": False, "absolute_height": True}),
+    ("vision", {"gripper_state": True, "ee_frame": False, "height_floor": True})]
 
 
 def _policy(variant, student=False, **kw):
     torch.manual_seed(0)
     cfg = tiny_config(variant, **kw)
     pol = DiffusionPolicy(student_config(cfg, solver_steps=4) if student else cfg).eval()
+    if cfg.height_floor:  # a floor the random chunks cross, so that the clamp is compiled too
+        pol.height_floor.fill_(0.0)
     return pol
 
 

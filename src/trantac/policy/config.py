@@ -91,6 +91,13 @@ class PolicyConfig:
     # can only ask for heights the demonstrations went to. The lateral position stays
     # relative and incremental (the part's and the port's place is the camera's to find).
     absolute_height: bool = False
+    # Clamp every absolute target's height (world z) from below at the lowest action
+    # height of the training data (a floor the trainer fits with the normaliser and the
+    # checkpoint keeps). Relative steps keep their resolution, but a policy that comes
+    # down through the grasp height cannot go on past any height the demonstrations went
+    # to. Modelling the height absolutely (above) bounds it as well, at the price of the
+    # step's resolution: on usb such a policy hovered 2-12 mm above the grasp.
+    height_floor: bool = False
     # Model the action's rotation relative to the latest observed end-effector rotation
     # (R_latest^T R_target, as rot6d) instead of absolute. The slot's yaw, and so the
     # absolute rotation, differs per episode (+-0.6 rad) while the demonstrations never

@@ -52,6 +52,8 @@ class DiffusionPolicy(nn.Module):
         if cfg.gripper_state:
             specs[GRIPPER_KEY] = ("minmax", 1)
         self.normalizer = Normalizer(specs)
+        if cfg.height_floor:  # fitted by the trainer (fit_height_floor); -inf: no floor yet
+            self.register_buffer("height_floor", torch.tensor(float("-inf")))
 
         modalities: list[int] = []
         if cfg.uses_vision:
@@ -454,7 +456,16 @@ class DiffusionPolicy(nn.Module):
         out[..., :3] = delta + pose[:, -1:, :3].to(action.dtype)
         if self.config.absolute_height:
             out[..., 2] = action[..., 2]
+        if self.config.height_floor:
+            out[..., 2] = torch.maximum(out[..., 2], self.height_floor.to(out.dtype))
         return out
+
+    def fit_height_floor(self, actions: torch.Tensor) -> None:
+        """The lowest height (world z) of (N, Ta, A) absolute training actions becomes the
+        floor of every target (PolicyConfig.height_floor)."""
+        if not self.config.height_floor:
+            raise ValueError("this policy has no height floor (PolicyConfig.height_floor is off)")
+        self.height_floor.fill_(float(actions[..., 2].min()))
 
     def to_model_pose(self, pose: torch.Tensor) -> torch.Tensor:
         """(B, To, 9) poses -> the conditioning pose: each step's xy minus the latest step's

@@ -54,4 +54,6 @@ def load_pretrained(directory: str | Path, use_ema: bool = True,
                          f"unexpected {unexpected[:5]}")
     if not bool(policy.normalizer.fitted):
         raise ValueError(f"{directory}: normalisation statistics were never fitted")
+    if config.height_floor and not torch.isfinite(policy.height_floor):
+        raise ValueError(f"{directory}: the height floor (PolicyConfig.height_floor) was never fitted")
     return policy.to(device).eval()
