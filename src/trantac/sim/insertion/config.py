@@ -42,7 +42,7 @@ class InsertionWorldConfig(WorldConfig):
     # the start. The paper: "the arm starts at a random position near the target slot and
     # places the object directly below the gripper", the object-to-slot placement fixed;
     # +-2 mm is a person setting the part under the open fingers by eye. A wider range
-    # (0.02 was the earlier default) turns the grasp into a visual search of its own.
+    # (0.02) turns the grasp into a visual search of its own.
     start_xy_range: float = 0.002  # m, TCP start off the grasp pose, uniform in +-range (x and y)
     start_z_range: tuple[float, float] = (0.02, 0.04)  # m, TCP start above the grasp pose
     start_yaw_range: float = 0.1  # rad, gripper yaw off the object's, uniform in +-range
