@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from trantac import geometry as geo
-from trantac.policy.config import make_config
+from trantac.policy.config import ACTION_KEY, POSE_KEY, make_config
 from trantac.policy.model import DiffusionPolicy
 
 
@@ -15,6 +15,11 @@ def _pose(yaw: float, pos=(0.1, -0.2, 0.05)) -> torch.Tensor:
     q = geo.quat_mul(geo.axis_angle_to_quat((0, 0, 1), yaw), down)
     row = np.concatenate([pos, geo.quat_to_rot6d(q)])
     return torch.tensor(row, dtype=torch.float64).repeat(1, 2, 1)  # (B=1, To=2, 9)
+
+
+def _fit_normaliser(model: DiffusionPolicy, actions: torch.Tensor, poses: torch.Tensor) -> None:
+    """Fit the action and pose statistics as the trainer does (its other keys unused here)."""
+    model.normalizer.fit({ACTION_KEY: model.action_stats(actions, poses), POSE_KEY: model.pose_stats(poses)})
 
 
 @pytest.mark.parametrize("ee_frame", [False, True])
@@ -126,11 +131,10 @@ def test_absolute_height_bounds_the_target_by_the_demonstrated_heights():
     actions = torch.cat([poses[:, -1:, :9].repeat(1, 16, 1), torch.zeros(64, 16, 1, dtype=torch.float64)], -1)
     actions[..., 2] -= torch.linspace(0, 2e-3, 16, dtype=torch.float64)  # descending, but
     actions[..., 2] = actions[..., 2].clamp(min=0.0035)  # never below the grasp height
-    model.normalizer.fit({"action": model.action_stats(actions, poses), "observation.state.ee_pose":
-                          model.pose_stats(poses)})
+    _fit_normaliser(model, actions, poses)
     lowest = -torch.ones(1, 16, 10)
     low_pose = _pose(0.0, pos=(0.1, -0.2, -0.02)).float()  # the hand 23.5 mm below the grasp
-    targets = model.from_model_actions(model.normalizer.unnormalize("action", lowest), low_pose)
+    targets = model.from_model_actions(model.normalizer.unnormalize(ACTION_KEY, lowest), low_pose)
     assert float(targets[..., 2].min()) >= 0.0035 - 1e-6
 
 
@@ -162,8 +166,7 @@ def test_height_floor_clamps_targets_to_the_lowest_demonstrated_height(tmp_path)
     np.testing.assert_allclose(floored[..., 2].numpy(), np.maximum(free[..., 2].numpy(), 0.0035))
     torch.testing.assert_close(floored[..., [0, 1]], free[..., [0, 1]])
     poses = demos[:, :2, :9].clone()
-    model.normalizer.fit({"action": model.action_stats(demos, poses), "observation.state.ee_pose":
-                          model.pose_stats(poses)})
+    _fit_normaliser(model, demos, poses)
     save_pretrained(model, tmp_path / "p")
     loaded = load_pretrained(tmp_path / "p")
     assert float(loaded.height_floor) == pytest.approx(0.0035)
