@@ -103,6 +103,26 @@ def test_height_history_false_shows_the_latest_height_only():
     torch.testing.assert_close(hidden[..., 3:], shown[..., 3:])
 
 
+def test_absolute_xy_keeps_the_latest_world_xy_only():
+    """A board in a fixed place: the latest step's world x, y is conditioned on, the older
+    steps' lateral motion stays hidden, and the actions are unchanged."""
+    pose = _pose(0.3).clone()
+    pose[0, 1, :2] = torch.tensor([0.031, -0.012], dtype=torch.float64)
+    pose[0, 0, :2] = pose[0, 1, :2] + torch.tensor([1e-3, 2e-3], dtype=torch.float64)
+    kw = dict(ee_frame=False, lateral_history=False)
+    plain = DiffusionPolicy(make_config("proprio", "cpu", **kw))
+    placed = DiffusionPolicy(make_config("proprio", "cpu", absolute_xy=True, **kw))
+    np.testing.assert_allclose(placed.to_model_pose(pose)[0, 1, :2].numpy(), [0.031, -0.012])
+    np.testing.assert_allclose(placed.to_model_pose(pose)[0, 0, :2].numpy(), 0.0)
+    np.testing.assert_allclose(plain.to_model_pose(pose)[0, :, :2].numpy(), 0.0)
+    torch.testing.assert_close(placed.to_model_pose(pose)[..., 2:], plain.to_model_pose(pose)[..., 2:])
+    chunk = pose[:, -1:, :].repeat(1, 16, 1)
+    chunk = torch.cat([chunk, torch.zeros_like(chunk[..., :1])], dim=-1)
+    torch.testing.assert_close(placed.to_model_actions(chunk, pose), plain.to_model_actions(chunk, pose))
+    with pytest.raises(ValueError, match="absolute_xy"):
+        make_config("proprio", "cpu", ee_frame=True, absolute_xy=True)
+
+
 @pytest.mark.parametrize("incremental", [False, True])
 def test_absolute_height_models_world_z_and_round_trips(incremental):
     """The height is modelled as the absolute target, the lateral position as before."""

@@ -14,7 +14,7 @@ from trantac.training.distill import student_config
 CASES = [(v, {}) for v in sorted(VARIANTS)] + [("vision", {"gripper_state": True})] + [
     (v, {"waypoint_aux_weight": 1.0, "waypoint_condition": True}) for v in ("vision", "trantac")] + [
     ("trantac", {"gripper_state": True, "ee_frame": False, "absolute_height": True}),
-    ("vision", {"gripper_state": True, "ee_frame": False, "height_floor": True})]
+    ("vision", {"gripper_state": True, "ee_frame": False, "height_floor": True, "absolute_xy": True})]
 
 
 def _policy(variant, student=False, **kw):

@@ -98,6 +98,16 @@ class PolicyConfig:
     # to. Modelling the height absolutely (above) bounds it as well, at the price of the
     # step's resolution: on usb such a policy hovered 2-12 mm above the grasp.
     height_floor: bool = False
+    # Condition on the latest step's world x, y too (world frame only: needs
+    # ee_frame=False). Where the slot is placed at random (Experiment 2) absolute xy says
+    # nothing about the task (docs/findings.md, "Training recipe").
+    # Where the board sits in a fixture of the robot's base frame, as in the paper's
+    # Experiment 1 (the insertion world draws it +-3 mm about a fixed place, the part
+    # +-1.5 mm about its place beside the board), the hand's xy says how far the carry to
+    # the port has come to a few millimetres, which a camera whose view the part blocks
+    # cannot: without it usb policies stopped 23 mm short of the port or carried the plug
+    # 70-139 mm past it.
+    absolute_xy: bool = False
     # Model the action's rotation relative to the latest observed end-effector rotation
     # (R_latest^T R_target, as rot6d) instead of absolute. The slot's yaw, and so the
     # absolute rotation, differs per episode (+-0.6 rad) while the demonstrations never
@@ -264,6 +274,8 @@ class PolicyConfig:
         if self.absolute_height and (self.ee_frame or not self.relative_position):
             raise ValueError("absolute_height is the world z of relative world-frame positions: "
                              "it needs ee_frame=False and relative_position=True")
+        if self.absolute_xy and self.ee_frame:
+            raise ValueError("absolute_xy is the latest step's world x, y: it needs ee_frame=False")
         if self.waypoint_condition and not self.has_waypoint_head:
             raise ValueError("waypoint_condition needs the waypoint head: a camera variant with waypoint_aux_weight > 0")
         if not 0.0 <= self.dropout < 1.0:

@@ -472,7 +472,8 @@ class DiffusionPolicy(nn.Module):
         (with `ee_frame`, its xyz in the latest end-effector frame), so the recent motion
         rather than the absolute place. The slot is placed at random, so absolute xy
         carries no information, and 40 demonstrations were enough to overfit to it: the
-        policy drifted centimetres in closed loop. The rotation stays absolute."""
+        policy drifted centimetres in closed loop. With `absolute_xy` (a board in a fixed
+        place) the latest step keeps its world x, y. The rotation stays absolute."""
         out = pose.clone()
         if self.config.ee_frame:
             delta = pose[..., :3] - pose[:, -1:, :3]
@@ -486,6 +487,8 @@ class DiffusionPolicy(nn.Module):
             out[..., :2] = 0.0
         if not self.config.height_history:  # every step at the latest height
             out[:, :-1, 2] = out[:, -1:, 2]
+        if self.config.absolute_xy:
+            out[:, -1, :2] = pose[:, -1, :2]
         return out
 
     def pose_stats(self, poses: torch.Tensor) -> dict[str, np.ndarray]:
