@@ -25,7 +25,8 @@ import numpy as np
 
 from trantac.data import layout as L
 from trantac.data.reader import Episode, EpisodeReader
-from trantac.geometry import pose_to_vec9
+from trantac.geometry import pose_to_vec9, rot6d_to_mat
+from trantac.sensing.motion import frames_per_window, hand_accelerations, remove_hand_motion
 from trantac.sensing.timing import IMU_WINDOW
 
 log = logging.getLogger(__name__)
@@ -70,7 +71,15 @@ class _Cached:
     action: np.ndarray  # (T, 10) float32
     image: np.ndarray | None  # (T, 3, H, W) uint8
     waypoint: np.ndarray  # (T, 3) float32 world position (see waypoint_positions)
+    hand_acc: np.ndarray | None = None  # (T, 3) gripper frame, m/s^2 (imu_motion_removal)
     report: dict[str, TipReport] = field(default_factory=dict)
+
+
+def _hand_acc(pose: np.ndarray) -> np.ndarray:
+    """(T, 9) float32 poses -> (T, 3) the hand's acceleration (gripper frame), from the
+    poses as the policy observes them (float32), as PolicyRunner computes it."""
+    p = pose.astype(np.float64)
+    return hand_accelerations(p[:, :3], rot6d_to_mat(p[:, 3:9]))
 
 
 def closed_commands(gripper_command: np.ndarray) -> np.ndarray:
@@ -156,16 +165,19 @@ class WindowDataset:
 
     def __init__(self, path: str | os.PathLike, obs_horizon: int = 2, action_horizon: int = 16,
                  imu_window: int = IMU_WINDOW, episodes: list[int] | None = None, images: bool = True,
-                 gap_factor: float = 1.5, imu_tare: int = 0):
+                 gap_factor: float = 1.5, imu_tare: int = 0, imu_motion_removal: bool = False):
         """Every frame of every episode starts one sample, episode by episode.
         imu_tare n > 0: zero each tip's IMU at the episode start, as the runtime does
         (trantac.policy.PolicyRunner, PolicyConfig.imu_tare): every sample minus the mean
-        of the n newest samples at the first frame (the robot still, before it moves)."""
+        of the n newest samples at the first frame (the robot still, before it moves).
+        imu_motion_removal: take the hand's own acceleration off the accelerometer
+        channels, frame by frame, as PolicyRunner does (trantac.sensing.motion)."""
         if obs_horizon < 1 or action_horizon < 1 or imu_window < 1:
             raise ValueError("obs_horizon, action_horizon and imu_window must be >= 1")
         if imu_tare < 0:
             raise ValueError("imu_tare must be >= 0")
         self.imu_tare = int(imu_tare)
+        self.imu_motion_removal = bool(imu_motion_removal)
         if gap_factor <= 1.0:
             raise ValueError("gap_factor must exceed 1 (a gap is longer than the usual interval)")
         self.path, self.To, self.Ta, self.W = path, obs_horizon, action_horizon, imu_window
@@ -200,7 +212,8 @@ class WindowDataset:
         """The samples a policy config (trantac.policy.PolicyConfig or alike) trains on:
         its horizons, IMU window and tare."""
         return cls(path, obs_horizon=config.obs_horizon, action_horizon=config.action_horizon,
-                   imu_window=config.imu_window, imu_tare=getattr(config, "imu_tare", 0), **kw)
+                   imu_window=config.imu_window, imu_tare=getattr(config, "imu_tare", 0),
+                   imu_motion_removal=getattr(config, "imu_motion_removal", False), **kw)
 
     def _cache(self, ep: Episode) -> _Cached:
         ft = ep.frames["t"]
@@ -217,13 +230,15 @@ class WindowDataset:
         img = ep.frames.get("image")
         if img is not None:
             img = np.ascontiguousarray(img.transpose(0, 3, 1, 2))
+        pose = pose_to_vec9(ep.frames["ee_pos"], ep.frames["ee_quat"]).astype(np.float32)
         return _Cached(
             index=ep.index, frame_t=ft, imu=imu, end=end,
-            pose=pose_to_vec9(ep.frames["ee_pos"], ep.frames["ee_quat"]).astype(np.float32),
+            pose=pose,
             wrench=ep.frames["wrench"].astype(np.float32),
             gripper=ep.frames["gripper"].astype(np.float32).reshape(-1, 1), action=ep.frames["action"].astype(np.float32),
             image=img, report=report,
             waypoint=waypoint_positions(ep.frames["ee_pos"], ep.frames["action"][:, -1]),
+            hand_acc=_hand_acc(pose) if self.imu_motion_removal else None,
         )
 
     def __len__(self) -> int:
@@ -236,7 +251,12 @@ class WindowDataset:
             return np.zeros((len(frames), self.W, 6), np.float32)
         idx = e.end[tip][frames][:, None] + np.arange(-self.W, 0)[None, :]
         # too little history: repeat the earliest sample (a physical reading, unlike zeros)
-        return x[np.clip(idx, 0, None)]
+        out = x[np.clip(idx, 0, None)]
+        if e.hand_acc is not None:  # each window's frames, oldest first: (To, F, 3)
+            back = np.arange(frames_per_window(self.W))[::-1]
+            acc = e.hand_acc[np.clip(frames[:, None] - back[None, :], 0, None)]
+            out = remove_hand_motion(out, acc, tip)
+        return out
 
     def __getitem__(self, i: int) -> dict[str, np.ndarray]:
         if not -len(self) <= i < len(self):

@@ -158,6 +158,12 @@ class PolicyConfig:
     # Normalised IMU values pass through asinh so that a contact transient many standard
     # deviations above the sensor noise keeps its sign and shape without saturating.
     imu_asinh: bool = True
+    # Take the hand's own acceleration, estimated from the end-effector poses, off the
+    # tips' accelerometer channels before the policy sees them (trantac.sensing.motion;
+    # WindowDataset in training, PolicyRunner at run time). In free air the tips read the
+    # hand's acceleration as plainly as a touch's tilt, a copy of the lateral motion that
+    # lateral_history hides from the pose conditioning.
+    imu_motion_removal: bool = False
     # Auxiliary touch loss (0: off): a small head on the IMU encoder's tokens alone
     # classifies which way the demonstration moves sideways over the action chunk (none,
     # +x, -x, +y, -y in the end-effector frame; "none" below `touch_aux_threshold` m), and

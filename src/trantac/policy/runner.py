@@ -15,9 +15,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from trantac.policy.config import IMU_KEYS, PolicyConfig
+from trantac.geometry import rot6d_to_mat
+from trantac.policy.config import IMU_KEYS, POSE_KEY, PolicyConfig
 from trantac.policy.model import DiffusionPolicy
 from trantac.policy.policy_dir import load_pretrained
+from trantac.sensing.motion import frames_per_window, hand_accelerations, remove_hand_motion
 
 
 class PolicyRunner:
@@ -75,6 +77,10 @@ class PolicyRunner:
         # the newest frame. The first observation's copies share one holder.
         self._frames: deque[list] = deque(maxlen=self.config.obs_horizon)
         self._tare: dict[str, torch.Tensor] = {}  # PolicyConfig.imu_tare, set by the first observation
+        # PolicyConfig.imu_motion_removal: the last three observed poses, and the hand's
+        # acceleration at as many frames as one IMU window reaches over (oldest first)
+        self._poses: deque[np.ndarray] = deque(maxlen=3)
+        self._hand_acc: deque[np.ndarray] = deque(maxlen=frames_per_window(self.config.imu_window))
         if self.seed is None:
             self.generator.seed()
         else:
@@ -83,15 +89,24 @@ class PolicyRunner:
     def observe(self, obs_step: Mapping[str, np.ndarray]) -> None:
         """Append one env observation (the contract keys without batch/time dims). The
         first one after reset fills the queue, as if the robot had stood still."""
+        if self.config.imu_motion_removal and self.config.uses_imu:
+            self._track_hand(obs_step[POSE_KEY])
         for key in self.keys:
             if key not in obs_step:
                 raise KeyError(f"variant {self.config.variant!r} needs observation {key!r}; "
                                f"got {sorted(obs_step)}")
             x = torch.as_tensor(np.asarray(obs_step[key], dtype=np.float32), device=self.device)
+            # a window of exact zeros is the no-touch control's (a real chip reads gravity):
+            # it stays zero, without the hand's motion taken off it
+            zeroed = key in IMU_KEYS and not bool(x.any())
             if key in IMU_KEYS and self.config.imu_tare:
                 if key not in self._tare:  # the robot stands still before the first call
                     self._tare[key] = x[-self.config.imu_tare:].mean(dim=0)
                 x = x - self._tare[key]
+            if key in IMU_KEYS and self._hand_acc and not zeroed:
+                tip = "left" if key == IMU_KEYS[0] else "right"
+                x = torch.as_tensor(remove_hand_motion(x.cpu().numpy(), np.stack(self._hand_acc), tip),
+                                    device=self.device)
             q = self._queues[key]
             if not q:
                 q.extend([x] * self.config.obs_horizon)
@@ -102,6 +117,19 @@ class PolicyRunner:
             self._frames.extend([holder] * self.config.obs_horizon)
         else:
             self._frames.append(holder)
+
+    def _track_hand(self, pose9: np.ndarray) -> None:
+        """The hand's acceleration at this frame from its last three poses (as the
+        training windows have it: trantac.sensing.motion); still before the first."""
+        pose9 = np.asarray(pose9, dtype=np.float64)
+        if not self._poses:
+            self._poses.extend([pose9] * 3)
+            self._hand_acc.extend([np.zeros(3)] * self._hand_acc.maxlen)
+        else:
+            self._poses.append(pose9)
+        p = np.stack(self._poses)
+        rot = np.stack([rot6d_to_mat(q) for q in p[:, 3:9]])
+        self._hand_acc.append(hand_accelerations(p[:, :3], rot)[-1])
 
     @property
     def ready(self) -> bool:

@@ -81,6 +81,9 @@ class Trainer:
         if getattr(dataset, "imu_tare", policy_config.imu_tare) != policy_config.imu_tare:
             raise ValueError(f"the dataset zeroes the IMU over {dataset.imu_tare} samples, the policy config "
                              f"over {policy_config.imu_tare}: build it with WindowDataset.for_policy(path, config)")
+        if getattr(dataset, "imu_motion_removal", policy_config.imu_motion_removal) != policy_config.imu_motion_removal:
+            raise ValueError(f"the dataset's imu_motion_removal is {dataset.imu_motion_removal}, the policy config's "
+                             f"{policy_config.imu_motion_removal}: build it with WindowDataset.for_policy(path, config)")
         if train_config.imu_tilt_mix > 0 and not (policy_config.uses_imu and policy_config.imu_tare > 0):
             raise ValueError("imu_tilt_mix mixes the tared IMU's turns: it needs an IMU variant with imu_tare > 0")
         self.cache = TensorCache(dataset, keys, progress=train_config.progress and self.is_main)
