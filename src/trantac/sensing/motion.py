@@ -3,8 +3,8 @@
 An accelerometer reads specific force: its mount's acceleration minus gravity. The tips
 move with the hand, so in free air their readings carry the hand's own acceleration. In
 Experiment 1's demonstrations the carry accelerates at up to 0.3 m/s^2 along gripper y,
-and the tips' specific force follows it (correlation 0.8-0.9, slope 1.1: docs/findings.md,
-"Experiment 1 policies"): as large as a touch's tilt (0.05-0.2 m/s^2). A policy whose pose
+and the tips' specific force follows it (correlation 0.83-0.85, slope 0.97-0.98 on usb and
+key: experiments/tip_motion.py): as large as a touch's tilt (0.05-0.2 m/s^2). A policy whose pose
 conditioning hides its lateral motion (PolicyConfig.lateral_history) can still read that
 motion there, and continue it.
 
