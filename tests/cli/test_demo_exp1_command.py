@@ -23,8 +23,10 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
     res = json.loads((out / "results.json").read_text())
     for v in ("trantac", "vision", "vision_force"):
         assert (out / "usb" / v / "model.safetensors").is_file()
-    runs = {"trantac_usb", "trantac_usb_no_aids", "trantac_usb_imu_zeroed", "vision_usb", "vision_force_usb",
-            "vision_force_usb_no_aids"}
+    # the recipe of the documented rows: the gripper latch in every run, the height floor and
+    # the world position in every policy
+    runs = {n + "_latch" for n in ("trantac_usb", "trantac_usb_no_aids", "trantac_usb_imu_zeroed", "vision_usb",
+                                   "vision_force_usb", "vision_force_usb_no_aids")}
     assert set(res["runs"]) == runs
     for name in runs:
         data = json.loads((out / "eval" / f"{name}.json").read_text())
@@ -34,9 +36,10 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
         assert sum(s["outcomes"].values()) == 2
         assert all(r["policy_calls"] > 0 for r in data["rollouts"])
         assert meta["packages"]["numpy"] and meta["machine"]["cpu_count"] >= 1
-        assert meta["aids_used"]["tilt_guard"] == (name == "trantac_usb")
-        assert meta["aids_used"]["settle"] == (name in ("trantac_usb", "vision_force_usb"))
+        assert meta["aids_used"]["tilt_guard"] == (name == "trantac_usb_latch")
+        assert meta["aids_used"]["settle"] == (name in ("trantac_usb_latch", "vision_force_usb_latch"))
         pcfg = json.loads((out / "usb" / name.split("_usb")[0] / "config.json").read_text())
+        assert pcfg["height_floor"] and pcfg["absolute_xy"] and pcfg["waypoint_aux_weight"] > 0
         assert meta["loop"]["imu_window"] == pcfg["imu_window"]  # the loop the rollouts ran with
         with open(out / "eval" / f"{name}.csv") as f:
             assert len(list(csv.DictReader(f))) == 2

@@ -74,6 +74,17 @@ def test_cli_gripper_latch_is_on_every_row_and_names_the_run():
     assert run_name("vision", latched) == "vision_usb_latch" and "gripper latch" in row_label("vision", latched)
 
 
+def test_table_ii_sets_the_paper_beside_plain_and_latched_rows_only():
+    from trantac.evaluation.exp1_report import format_table_ii
+
+    cell = {"success_rate": 50.0, "wilson95": (30.0, 70.0)}
+    table = format_table_ii({("trantac/gripper latch", "usb"): cell, ("trantac/imu_zeroed, gripper latch", "usb"): cell,
+                             ("vision", "usb"): cell})
+    lines = {line.split("  ")[0]: line for line in table.splitlines()[3:]}
+    assert "(65)" in lines["vision + TranTac (gripper latch)"] and "(30)" in lines["vision only"]
+    assert "(" not in lines["vision + TranTac (imu_zeroed, gripper latch)"].split("]", 1)[1]
+
+
 def _priv(**kw):
     p = {"success": False, "grasped": True, "depth": -0.02, "inside_opening": False,
          "prong_bottoms": [np.array([0.0, 0.0, 0.02])], "holes": [{"pos": np.zeros(3)}]}

@@ -86,6 +86,12 @@ def _rows(cells: dict[tuple[str, str], dict]) -> list[str]:
     return sorted(dict.fromkeys(r for r, _ in cells), key=rank)
 
 
+def _beside_paper(row: str) -> bool:
+    """Whether a row is one of the paper's: a variant as it is, or with the gripper latch
+    alone (a runtime rule that reads no sensor, so any row of the paper may have it)."""
+    return "/" not in row or row.split("/", 1)[1] == "gripper latch"
+
+
 def format_table_ii(cells: dict[tuple[str, str], dict]) -> str:
     """Table II's layout from {(row, task): summary}; rows are variant names (possibly with a
     suffix, e.g. "trantac/imu_zeroed"); each cell reads `ours [lo-hi] (paper)`."""
@@ -103,10 +109,10 @@ def format_table_ii(cells: dict[tuple[str, str], dict]) -> str:
                 out.append("-")
                 continue
             rates.append(s["success_rate"])
-            ref = table_ii(variant, t) if "/" not in row else None
+            ref = table_ii(variant, t) if _beside_paper(row) else None
             lo, hi = s["wilson95"]
             out.append(f"{s['success_rate']:.0f}% [{lo:.0f}-{hi:.0f}]" + (f" ({ref:.0f})" if ref is not None else ""))
-        paper = TABLE_II.get(variant) if "/" not in row else None
+        paper = TABLE_II.get(variant) if _beside_paper(row) else None
         avg = f"{np.mean(rates):.0f}%" if rates else "-"
         if paper and rates:
             avg += f" ({np.mean([table_ii(variant, t) for t in tasks]):.0f})"
@@ -128,7 +134,8 @@ def plot_exp1(cells: dict[tuple[str, str], dict], path: str | Path, title: str =
     rows = _rows(cells)
     tasks = [t for t in TASKS if any(k[1] == t for k in cells)]
     series = [(r, [cells.get((r, t)) for t in tasks]) for r in rows]
-    paper = [(f"paper: {TABLE_II_ROWS[r]}", [table_ii(r, t) for t in tasks]) for r in rows if r in TABLE_II]
+    beside = dict.fromkeys(r.split("/")[0] for r in rows if _beside_paper(r) and r.split("/")[0] in TABLE_II)
+    paper = [(f"paper: {TABLE_II_ROWS[v]}", [table_ii(v, t) for t in tasks]) for v in beside]
     x = np.arange(len(tasks))
     width = 0.8 / (len(series) + len(paper))
     fig, ax = plt.subplots(figsize=(max(6.0, 1.8 * len(tasks) + 2), 3.8))

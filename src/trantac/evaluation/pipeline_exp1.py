@@ -23,6 +23,22 @@ from trantac.evaluation.exp1_protocol import TASKS, Exp1Config
 from trantac.evaluation.report import write_json
 
 VARIANTS = ("trantac", "vision", "vision_force")
+# The recipe of docs/BENCHMARKS.md's Experiment 1 rows, over the cpu preset with the
+# grasping changes: the camera's finer map with more keypoints, the waypoint head, the
+# height floor and the hand's world position; brightness and colour jitter in training;
+# rollouts with the gripper latch. Chosen on the protocol grid (docs/findings.md,
+# "Experiment 1 policies").
+EXP1_POLICY = dict(vision_downsample=3, vision_keypoints=32, waypoint_aux_weight=1.0, height_floor=True,
+                   absolute_xy=True)
+EXP1_TRAIN = dict(image_jitter=0.5, image_color=0.3)
+
+
+def exp1_protocol() -> Exp1Config:
+    """The protocol the demo evaluates on: Exp1Config with the gripper latch."""
+    base = Exp1Config()
+    latch = dataclasses.replace(base.loop.gripper_latch, enabled=True)
+    return dataclasses.replace(base, loop=dataclasses.replace(base.loop, gripper_latch=latch))
+
 # A policy that trains in seconds on two cores (the quick run's): the cpu preset's
 # structure at the test suite's tiny sizes, with the camera at the recorded 96 x 96.
 QUICK_POLICY = dict(down_dims=(16, 32), n_groups=4, step_embed_dim=16, imu_dim=16, imu_heads=2, imu_ff=32,
@@ -35,8 +51,9 @@ class Exp1DemoConfig:
     tasks: tuple[str, ...] = TASKS
     episodes: int = 40  # the paper's demonstrations per task
     train_steps: int | None = None  # None: the cpu preset's default
-    policy_overrides: dict = field(default_factory=dict)  # PolicyConfig fields over the cpu preset
-    protocol: Exp1Config = field(default_factory=Exp1Config)  # its task is replaced per task
+    policy_overrides: dict = field(default_factory=lambda: dict(EXP1_POLICY))  # PolicyConfig fields over the cpu preset
+    train_overrides: dict = field(default_factory=lambda: dict(EXP1_TRAIN))  # TrainConfig fields over the preset's
+    protocol: Exp1Config = field(default_factory=exp1_protocol)  # its task is replaced per task
     controls: bool = True  # the IMU-zeroed TranTac policy, and every row with an aid without it
     workers: int = 2
     seed: int = 0
@@ -51,8 +68,8 @@ class Exp1DemoConfig:
 def quick_config() -> Exp1DemoConfig:
     """A few minutes on two cores: one task, 2 demonstrations, 20 training steps of a tiny
     network, 2 rollouts of 2 s per run. The numbers mean nothing; the chain runs end to end."""
-    proto = Exp1Config(task="usb", rollouts=2, max_duration_s=2.0)
-    return Exp1DemoConfig(tasks=("usb",), episodes=2, train_steps=20, policy_overrides=QUICK_POLICY,
+    proto = dataclasses.replace(exp1_protocol(), task="usb", rollouts=2, max_duration_s=2.0)
+    return Exp1DemoConfig(tasks=("usb",), episodes=2, train_steps=20, policy_overrides={**EXP1_POLICY, **QUICK_POLICY},
                           protocol=proto, workers=1)
 
 
@@ -86,7 +103,7 @@ def train_stage(data: Path, out: Path, variant: str, cfg: Exp1DemoConfig, progre
 
     pcfg = make_config(variant, "cpu", grasping=True, **cfg.policy_overrides)
     ds = WindowDataset.for_policy(data, pcfg, images=pcfg.uses_vision)
-    tset = preset_settings("cpu", pcfg)
+    tset = {**preset_settings("cpu", pcfg), **cfg.train_overrides}
     if cfg.train_steps is not None:
         tset["steps"] = cfg.train_steps
     return Trainer(pcfg, TrainConfig(seed=cfg.seed, progress=progress, **tset), ds, out).train()
