@@ -4,8 +4,9 @@ The insertion demonstrator's search presses the held object on the board point b
 (trantac.demonstrators.touch_search) and visits its grid in a fixed order: it does not
 steer by what a touch feels. A policy can only learn a search from its observations if
 they carry the direction. This runs the demonstrator on `--episodes` seeds and, at the
-frame where each press feels the board, compares the true lateral offset from the hand to where it
-would insert (privileged `ee_goal_pos`, gripper frame) with what the hand could feel:
+frame where each press feels the board, compares the true lateral offset from the hand to
+where it would insert (privileged `ee_goal_pos`, gripper frame) with what the hand could
+feel:
 
 - the tips' tilt (trantac.runtime.tilt.tilt_from_imu on the newest frame's mean specific
   force, minus its value in free air over the port),
