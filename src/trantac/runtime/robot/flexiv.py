@@ -259,11 +259,12 @@ class FlexivRobot(Robot):
     # --- commands -----------------------------------------------------------------
     def set_ee_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
         self._target = (np.asarray(pos, float).copy(), np.asarray(quat, float).copy())
-        now = time.monotonic()
         # 1 % slack: a tick that lands a hair early must not halve the rate.
-        if now - self._sent_at >= 0.99 / self.cfg.command_hz:
+        if time.monotonic() - self._sent_at >= 0.99 / self.cfg.command_hz:
             self._send(*self._target)
-            self._sent_at = now
+            # timed from the end of the call: a send delayed inside it (the process preempted)
+            # must not let the next one follow sooner than NRT's 100 Hz allows
+            self._sent_at = time.monotonic()
 
     def _send(self, pos: np.ndarray, quat: np.ndarray) -> None:
         if self._robot is None:
