@@ -21,14 +21,15 @@ import numpy as np
 
 
 def rows(path: str, episodes: int, removal: bool) -> list[str]:
-    from trantac.data.windows import WindowDataset, _hand_acc
+    from trantac.data.windows import WindowDataset
+    from trantac.sensing.motion import pose_accelerations
     from trantac.sensing.mounting import in_gripper
     from trantac.sensing.timing import IMU_WINDOW
 
     ds = WindowDataset(path, obs_horizon=1, action_horizon=1, imu_window=IMU_WINDOW, images=False,
                        imu_tare=IMU_WINDOW, imu_motion_removal=removal,
                        episodes=list(range(episodes)))
-    acc = np.concatenate([_hand_acc(e.pose) for e in ds.episodes])
+    acc = np.concatenate([pose_accelerations(e.pose) for e in ds.episodes])
     force = np.array([[in_gripper(s["observation.imu.left"][0].mean(0), s["observation.imu.right"][0].mean(0), a)
                        for a in (0, 1)] for s in (ds[i] for i in range(len(ds)))])
     out = []

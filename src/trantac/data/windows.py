@@ -25,8 +25,8 @@ import numpy as np
 
 from trantac.data import layout as L
 from trantac.data.reader import Episode, EpisodeReader
-from trantac.geometry import pose_to_vec9, rot6d_to_mat
-from trantac.sensing.motion import frames_per_window, hand_accelerations, remove_hand_motion
+from trantac.geometry import pose_to_vec9
+from trantac.sensing.motion import frames_per_window, pose_accelerations, remove_hand_motion
 from trantac.sensing.timing import IMU_WINDOW
 
 log = logging.getLogger(__name__)
@@ -73,13 +73,6 @@ class _Cached:
     waypoint: np.ndarray  # (T, 3) float32 world position (see waypoint_positions)
     hand_acc: np.ndarray | None = None  # (T, 3) gripper frame, m/s^2 (imu_motion_removal)
     report: dict[str, TipReport] = field(default_factory=dict)
-
-
-def _hand_acc(pose: np.ndarray) -> np.ndarray:
-    """(T, 9) float32 poses -> (T, 3) the hand's acceleration (gripper frame), from the
-    poses as the policy observes them (float32), as PolicyRunner computes it."""
-    p = pose.astype(np.float64)
-    return hand_accelerations(p[:, :3], rot6d_to_mat(p[:, 3:9]))
 
 
 def closed_commands(gripper_command: np.ndarray) -> np.ndarray:
@@ -238,7 +231,7 @@ class WindowDataset:
             gripper=ep.frames["gripper"].astype(np.float32).reshape(-1, 1), action=ep.frames["action"].astype(np.float32),
             image=img, report=report,
             waypoint=waypoint_positions(ep.frames["ee_pos"], ep.frames["action"][:, -1]),
-            hand_acc=_hand_acc(pose) if self.imu_motion_removal else None,
+            hand_acc=pose_accelerations(pose) if self.imu_motion_removal else None,
         )
 
     def __len__(self) -> int:

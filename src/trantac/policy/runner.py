@@ -15,11 +15,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from trantac.geometry import rot6d_to_mat
 from trantac.policy.config import IMU_KEYS, POSE_KEY, PolicyConfig
 from trantac.policy.model import DiffusionPolicy
 from trantac.policy.policy_dir import load_pretrained
-from trantac.sensing.motion import frames_per_window, hand_accelerations, remove_hand_motion
+from trantac.sensing.motion import frames_per_window, pose_accelerations, remove_hand_motion
 
 
 class PolicyRunner:
@@ -98,12 +97,12 @@ class PolicyRunner:
             x = torch.as_tensor(np.asarray(obs_step[key], dtype=np.float32), device=self.device)
             # a window of exact zeros is the no-touch control's (a real chip reads gravity):
             # it stays zero, without the hand's motion taken off it
-            zeroed = key in IMU_KEYS and not bool(x.any())
+            remove = key in IMU_KEYS and bool(self._poses) and bool(x.any())
             if key in IMU_KEYS and self.config.imu_tare:
                 if key not in self._tare:  # the robot stands still before the first call
                     self._tare[key] = x[-self.config.imu_tare:].mean(dim=0)
                 x = x - self._tare[key]
-            if key in IMU_KEYS and self._hand_acc and not zeroed:
+            if remove:
                 tip = "left" if key == IMU_KEYS[0] else "right"
                 x = torch.as_tensor(remove_hand_motion(x.cpu().numpy(), np.stack(self._hand_acc), tip),
                                     device=self.device)
@@ -121,15 +120,8 @@ class PolicyRunner:
     def _track_hand(self, pose9: np.ndarray) -> None:
         """The hand's acceleration at this frame from its last three poses (as the
         training windows have it: trantac.sensing.motion); still before the first."""
-        pose9 = np.asarray(pose9, dtype=np.float64)
-        if not self._poses:
-            self._poses.extend([pose9] * 3)
-            self._hand_acc.extend([np.zeros(3)] * self._hand_acc.maxlen)
-        else:
-            self._poses.append(pose9)
-        p = np.stack(self._poses)
-        rot = np.stack([rot6d_to_mat(q) for q in p[:, 3:9]])
-        self._hand_acc.append(hand_accelerations(p[:, :3], rot)[-1])
+        self._poses.append(np.asarray(pose9))  # fewer than three: still before the first
+        self._hand_acc.append(pose_accelerations(np.stack(self._poses))[-1])
 
     @property
     def ready(self) -> bool:

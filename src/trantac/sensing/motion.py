@@ -40,6 +40,16 @@ def hand_accelerations(pos: np.ndarray, rot: np.ndarray, dt: float = FRAME_DT) -
     return np.einsum("tji,tj->ti", rot, acc)  # R^T a: world -> gripper frame
 
 
+def pose_accelerations(pose9: np.ndarray) -> np.ndarray:
+    """(T, 9) observed poses (position + rot6d, float32 as the policy sees them) ->
+    (T, 3) hand_accelerations in the gripper frame: the one estimate the training windows
+    and PolicyRunner both use."""
+    from trantac.geometry import rot6d_to_mat
+
+    p = np.asarray(pose9, dtype=np.float64)
+    return hand_accelerations(p[:, :3], rot6d_to_mat(p[:, 3:9]))
+
+
 def in_chip_axes(acc_gripper: np.ndarray, tip: str) -> np.ndarray:
     """(..., 3) vectors in the gripper frame -> the same in `tip`'s chip axes."""
     return np.asarray(acc_gripper, dtype=np.float64) @ chip_frame(tip)  # (R^T v)^T = v^T R
@@ -69,5 +79,5 @@ def frames_per_window(window: int) -> int:
     return int(-(-window // IMU_WINDOW))
 
 
-__all__ = ["FRAME_DT", "hand_accelerations", "in_chip_axes", "frame_of_samples", "remove_hand_motion",
+__all__ = ["FRAME_DT", "hand_accelerations", "pose_accelerations", "in_chip_axes", "frame_of_samples", "remove_hand_motion",
            "frames_per_window"]
