@@ -52,13 +52,12 @@ def build_exp1_config(args):
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
     loop = dataclasses.replace(exp1_loop(), latency=latency)
-    if args.gripper_latch:
-        loop = dataclasses.replace(loop, gripper_latch=dataclasses.replace(loop.gripper_latch, enabled=True))
     duration = {} if args.max_duration is None else {"max_duration_s": args.max_duration}
     cfg = Exp1Config(task=args.task, rollouts=args.rollouts,
                      seed_base=EXP1_SEED_BASE if args.seed_base is None else args.seed_base,
                      loop=loop, aids=not args.no_aids, ft_noise_scale=args.ft_noise_scale,
                      clearance=args.clearance * 1e-3, **duration)
+    cfg = cfg.with_gripper_latch() if args.gripper_latch else cfg
     return cfg.with_imu_zeroed() if args.imu_zeroed else cfg
 
 

@@ -89,6 +89,11 @@ class Exp1Config:
         base = self.seed_base + 100_000 * TASKS.index(self.task)
         return [Exp1Spec(self.task, rep, base + rep) for rep in range(self.rollouts)]
 
+    def with_gripper_latch(self) -> Exp1Config:
+        """The same protocol with the gripper latch on (runtime/gripper_latch.py)."""
+        latch = dataclasses.replace(self.loop.gripper_latch, enabled=True)
+        return dataclasses.replace(self, loop=dataclasses.replace(self.loop, gripper_latch=latch))
+
     def with_imu_zeroed(self) -> Exp1Config:
         return dataclasses.replace(self, imu_zeroed=True, loop=dataclasses.replace(self.loop, zero_imu_readings=True))
 

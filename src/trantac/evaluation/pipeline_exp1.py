@@ -33,12 +33,6 @@ EXP1_POLICY = dict(vision_downsample=3, vision_keypoints=32, waypoint_aux_weight
 EXP1_TRAIN = dict(image_jitter=0.5, image_color=0.3)
 
 
-def exp1_protocol() -> Exp1Config:
-    """The protocol the demo evaluates on: Exp1Config with the gripper latch."""
-    base = Exp1Config()
-    latch = dataclasses.replace(base.loop.gripper_latch, enabled=True)
-    return dataclasses.replace(base, loop=dataclasses.replace(base.loop, gripper_latch=latch))
-
 # A policy that trains in seconds on two cores (the quick run's): the cpu preset's
 # structure at the test suite's tiny sizes, with the camera at the recorded 96 x 96.
 QUICK_POLICY = dict(down_dims=(16, 32), n_groups=4, step_embed_dim=16, imu_dim=16, imu_heads=2, imu_ff=32,
@@ -53,7 +47,7 @@ class Exp1DemoConfig:
     train_steps: int | None = None  # None: the cpu preset's default
     policy_overrides: dict = field(default_factory=lambda: dict(EXP1_POLICY))  # PolicyConfig fields over the cpu preset
     train_overrides: dict = field(default_factory=lambda: dict(EXP1_TRAIN))  # TrainConfig fields over the preset's
-    protocol: Exp1Config = field(default_factory=exp1_protocol)  # its task is replaced per task
+    protocol: Exp1Config = field(default_factory=lambda: Exp1Config().with_gripper_latch())  # task replaced per task
     controls: bool = True  # the IMU-zeroed TranTac policy, and every row with an aid without it
     workers: int = 2
     seed: int = 0
@@ -68,7 +62,7 @@ class Exp1DemoConfig:
 def quick_config() -> Exp1DemoConfig:
     """A few minutes on two cores: one task, 2 demonstrations, 20 training steps of a tiny
     network, 2 rollouts of 2 s per run. The numbers mean nothing; the chain runs end to end."""
-    proto = dataclasses.replace(exp1_protocol(), task="usb", rollouts=2, max_duration_s=2.0)
+    proto = Exp1Config(task="usb", rollouts=2, max_duration_s=2.0).with_gripper_latch()
     return Exp1DemoConfig(tasks=("usb",), episodes=2, train_steps=20, policy_overrides={**EXP1_POLICY, **QUICK_POLICY},
                           protocol=proto, workers=1)
 
