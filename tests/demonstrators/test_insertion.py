@@ -256,3 +256,17 @@ def test_the_start_wait_holds_the_hand_still_and_open_then_the_episode_succeeds(
     assert np.ptp(waited[:6, :3], axis=0).max() < 2e-5  # only the tremor moves the target
     assert np.all(waited[:6, 9] == plain[0, 9]) and plain[0, 9] > 0  # open
     assert np.linalg.norm(waited[6, :3] - waited[5, :3]) > 0  # then it moves
+
+
+def test_a_fixed_search_side_walks_every_ring_from_that_side():
+    for side in (1.0, -1.0):
+        signs = set()
+        for seed in range(6):
+            out, names, agent = _run(InsertionDemoConfig(search_side=side), seed)
+            signs.add(agent.search_sign)
+            assert out.success, (agent.stage, names)
+        assert signs == {side}
+    drawn = {_run(InsertionDemoConfig(), s)[2].search_sign for s in range(6)}
+    assert drawn == {1.0, -1.0}
+    with pytest.raises(ValueError, match="search_side"):
+        InsertionDemoConfig(search_side=0.5)

@@ -31,6 +31,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "demonstrator's command (DAgger: demonstrations from the policy's own states)")
     g.add_argument("--handover", default="1,6", metavar="S,S",
                    help="with --dagger: the range (s after the start) the hand-over is drawn from (default 1,6)")
+    g.add_argument("--search-side", type=float, default=0.0, choices=[0.0, 1.0, -1.0],
+                   help="the side each ring of the touch search is walked round from: 0 draws it per "
+                   "episode (default), 1 or -1 fixes it (the next touch point then depends on the offset "
+                   "from the first touch alone, which PolicyConfig.search_anchor shows a policy)")
     g.add_argument("--no-contact-strategy", action="store_true",
                    help="with --evaluate-demonstrator: the ablation that goes straight down and pushes")
     g.add_argument("--both-strategies", action="store_true",
@@ -73,7 +77,8 @@ def run_insertion(args) -> int:
 
     cfg = InsertionCollectConfig(task=args.task, episodes=args.episodes, images=not args.no_images,
                                  base_seed=args.seed, clearance=_clearances(args.clearance)[0],
-                                 keep_failures=args.keep_failures, perturb_mm=args.perturb)
+                                 keep_failures=args.keep_failures, perturb_mm=args.perturb,
+                                 search_side=args.search_side)
     from trantac.cli.collect import print_collected
 
     collect = collect_insertion

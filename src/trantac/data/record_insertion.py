@@ -38,6 +38,8 @@ class InsertionCollectConfig:
     # mm, per horizontal axis: the executed command wanders off the demonstrator's while the
     # hand moves in the air, and the store keeps the demonstrator's (demonstrators/perturb.py)
     perturb_mm: float = 0.0
+    # InsertionDemoConfig.search_side: 0 draws the side each ring of the search starts from
+    search_side: float = 0.0
 
     def __post_init__(self) -> None:
         from trantac.demonstrators.insertion_eval import TASKS
@@ -59,7 +61,8 @@ def demonstrator_config(cfg: InsertionCollectConfig):
     from trantac.demonstrators.insertion import InsertionDemoConfig
     from trantac.demonstrators.perturb import PerturbConfig
 
-    return InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames, perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3))
+    return InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames, perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3),
+                               search_side=cfg.search_side)
 
 
 def _meta(cfg: InsertionCollectConfig, env, seed: int, agent) -> dict:

@@ -26,6 +26,7 @@ import numpy as np
 from trantac.data import layout as L
 from trantac.data.reader import Episode, EpisodeReader
 from trantac.geometry import pose_to_vec9
+from trantac.sensing.anchor import anchor_features
 from trantac.sensing.motion import frames_per_window, pose_accelerations, remove_hand_motion
 from trantac.sensing.timing import IMU_WINDOW
 
@@ -38,6 +39,7 @@ WRENCH = "observation.state.wrench"
 GRIPPER = "observation.state.gripper"
 ACTION = "action"
 WAYPOINT = "target.waypoint_pos"
+ANCHOR = "observation.state.search_anchor"
 
 
 @dataclass
@@ -72,6 +74,7 @@ class _Cached:
     image: np.ndarray | None  # (T, 3, H, W) uint8
     waypoint: np.ndarray  # (T, 3) float32 world position (see waypoint_positions)
     hand_acc: np.ndarray | None = None  # (T, 3) gripper frame, m/s^2 (imu_motion_removal)
+    anchor: np.ndarray | None = None  # (T, 3) offset from the search anchor (search_anchor)
     report: dict[str, TipReport] = field(default_factory=dict)
 
 
@@ -153,24 +156,31 @@ class WindowDataset:
     target.waypoint_pos            (3,)         float32 world position (m) of the hand at
                                                 the demonstration's next waypoint
                                                 (waypoint_positions)
+    observation.state.search_anchor (3,)        float32 the latest frame's offset (mm) from
+                                                the search anchor, and whether it is set
+                                                (only with search_anchor)
     episode_index, frame_index     ()           int64
     """
 
     def __init__(self, path: str | os.PathLike, obs_horizon: int = 2, action_horizon: int = 16,
                  imu_window: int = IMU_WINDOW, episodes: list[int] | None = None, images: bool = True,
-                 gap_factor: float = 1.5, imu_tare: int = 0, imu_motion_removal: bool = False):
+                 gap_factor: float = 1.5, imu_tare: int = 0, imu_motion_removal: bool = False,
+                 search_anchor: tuple[float, float, float, float] | None = None):
         """Every frame of every episode starts one sample, episode by episode.
         imu_tare n > 0: zero each tip's IMU at the episode start, as the runtime does
         (trantac.policy.PolicyRunner, PolicyConfig.imu_tare): every sample minus the mean
         of the n newest samples at the first frame (the robot still, before it moves).
         imu_motion_removal: take the hand's own acceleration off the accelerometer
-        channels, frame by frame, as PolicyRunner does (trantac.sensing.motion)."""
+        channels, frame by frame, as PolicyRunner does (trantac.sensing.motion).
+        search_anchor (x, y, z, radius): each sample also gets the latest frame's offset
+        from the episode's search anchor (trantac.sensing.anchor), as PolicyRunner has it."""
         if obs_horizon < 1 or action_horizon < 1 or imu_window < 1:
             raise ValueError("obs_horizon, action_horizon and imu_window must be >= 1")
         if imu_tare < 0:
             raise ValueError("imu_tare must be >= 0")
         self.imu_tare = int(imu_tare)
         self.imu_motion_removal = bool(imu_motion_removal)
+        self.search_anchor = None if search_anchor is None else tuple(float(v) for v in search_anchor)
         if gap_factor <= 1.0:
             raise ValueError("gap_factor must exceed 1 (a gap is longer than the usual interval)")
         self.path, self.To, self.Ta, self.W = path, obs_horizon, action_horizon, imu_window
@@ -206,7 +216,8 @@ class WindowDataset:
         its horizons, IMU window and tare."""
         return cls(path, obs_horizon=config.obs_horizon, action_horizon=config.action_horizon,
                    imu_window=config.imu_window, imu_tare=getattr(config, "imu_tare", 0),
-                   imu_motion_removal=getattr(config, "imu_motion_removal", False), **kw)
+                   imu_motion_removal=getattr(config, "imu_motion_removal", False),
+                   search_anchor=getattr(config, "search_anchor", None), **kw)
 
     def _cache(self, ep: Episode) -> _Cached:
         ft = ep.frames["t"]
@@ -232,6 +243,7 @@ class WindowDataset:
             image=img, report=report,
             waypoint=waypoint_positions(ep.frames["ee_pos"], ep.frames["action"][:, -1]),
             hand_acc=pose_accelerations(pose) if self.imu_motion_removal else None,
+            anchor=None if self.search_anchor is None else anchor_features(ep.frames["ee_pos"], self.search_anchor),
         )
 
     def __len__(self) -> int:
@@ -268,6 +280,8 @@ class WindowDataset:
         out[ACTION] = e.action[np.minimum(steps, T - 1)]
         out["action_is_pad"] = steps > T - 1
         out[WAYPOINT] = e.waypoint[k]
+        if e.anchor is not None:
+            out[ANCHOR] = e.anchor[k]
         out["episode_index"] = np.int64(e.index)
         out["frame_index"] = np.int64(k)
         return out

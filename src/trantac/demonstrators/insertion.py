@@ -100,6 +100,11 @@ class InsertionDemoConfig:
     dip_depth: float = 0.2e-3
     dip_press: float = 2.5  # N: where it dips, the hand presses up to this before moving on
     yaw_wiggle: float = 0.005  # rad (0.3 degrees): the turns tried at a dip (about 1.5x the heading's error by sight)
+    # the side of the first touch each ring of the search is walked round from: 0 draws it
+    # per episode (an operator's habit varies); +1 or -1 fixes it, so that the next touch
+    # point is a function of where the hand is relative to the first touch alone (what a
+    # policy conditioned on that offset, PolicyConfig.search_anchor, can imitate)
+    search_side: float = 0.0
     # a touch felt while the object is still this far above the board as seen is no touch
     # (the F/T sensor's noise can cross the threshold in free air): the descent goes on
     touch_window: float = 2.0e-3
@@ -137,6 +142,8 @@ class InsertionDemoConfig:
             raise ValueError("need press_force < soft_force <= max_force")
         if self.search_pitch <= 0 or self.search_radius < self.search_pitch or self.peck_speed <= 0:
             raise ValueError("search_pitch and peck_speed must be positive, search_radius >= pitch")
+        if self.search_side not in (0.0, 1.0, -1.0):
+            raise ValueError(f"search_side must be 0 (drawn), 1 or -1, got {self.search_side}")
         if self.drop_depth <= 0 or self.search_lift <= 0 or self.transfer_speed <= 0:
             raise ValueError("drop_depth, search_lift and transfer_speed must be positive")
         if not 0 < self.dip_depth < self.drop_depth or self.touch_window <= 0:
@@ -197,6 +204,8 @@ class InsertionDemonstrator:
         self.pauses = [i(c.pause_frames) for _ in range(2)]
         self.tremor = draw_tremor(rng, c.tremor_amp, c.tremor_hz)
         self.search_sign = float(rng.choice([-1.0, 1.0]))  # which side of the touch it tries first
+        if c.search_side:  # drawn all the same, so that the other draws do not change
+            self.search_sign = float(c.search_side)
         # drawn last, and only when asked for, so that a demonstrator without it draws as before
         self.wait = i(c.start_wait_frames) if c.start_wait_frames[1] > 0 else 0
 

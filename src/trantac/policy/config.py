@@ -30,6 +30,9 @@ WRENCH_KEY = "observation.state.wrench"
 GRIPPER_KEY = "observation.state.gripper"
 ACTION_KEY = "action"
 WAYPOINT_KEY = "target.waypoint_pos"  # a training label, never observed at run time
+# PolicyConfig.search_anchor: computed from the pose history (trantac.sensing.anchor), by
+# the dataset in training and by the runner at run time, never read from a sensor
+ANCHOR_KEY = "observation.state.search_anchor"
 
 VARIANTS = {
     "trantac": {"vision": True, "imu": True, "force": False},
@@ -108,6 +111,16 @@ class PolicyConfig:
     # cannot: without it usb policies stopped 23 mm short of the port or carried the plug
     # 70-139 mm past it.
     absolute_xy: bool = False
+    # Condition on the hand's world x, y offset from where it first came down over the
+    # fixture: (x, y, z, radius) in the base frame, or None (off). The anchor is the hand's
+    # x, y at the first frame where its TCP is below z within radius of (x, y) laterally;
+    # from then on the policy sees its offset from it (trantac.sensing.anchor). A touch
+    # search laid out around the first touch (the Experiment 1 demonstrator's grid) picks
+    # its next point by that offset, which neither the camera nor the latest world xy
+    # gives once the board's place is drawn: without it the search's next point depended
+    # on history the policy never saw, and usb policies wandered 12 mm on the board. It
+    # reads the pose alone, so every variant may have it.
+    search_anchor: tuple[float, float, float, float] | None = None
     # Model the action's rotation relative to the latest observed end-effector rotation
     # (R_latest^T R_target, as rot6d) instead of absolute. The slot's yaw, and so the
     # absolute rotation, differs per episode (+-0.6 rad) while the demonstrations never
@@ -282,6 +295,10 @@ class PolicyConfig:
                              "it needs ee_frame=False and relative_position=True")
         if self.absolute_xy and self.ee_frame:
             raise ValueError("absolute_xy is the latest step's world x, y: it needs ee_frame=False")
+        if self.search_anchor is not None:
+            if len(self.search_anchor) != 4 or not float(self.search_anchor[3]) > 0:
+                raise ValueError(f"search_anchor is (x, y, z, radius) with radius > 0, got {self.search_anchor}")
+            self.search_anchor = tuple(float(v) for v in self.search_anchor)
         if self.waypoint_condition and not self.has_waypoint_head:
             raise ValueError("waypoint_condition needs the waypoint head: a camera variant with waypoint_aux_weight > 0")
         if not 0.0 <= self.dropout < 1.0:

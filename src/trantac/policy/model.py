@@ -24,12 +24,13 @@ from diffusers import DDIMScheduler, DDPMScheduler
 from torch import nn
 
 from trantac.policy import consistency
-from trantac.policy.config import (ACTION_KEY, GRIPPER_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WAYPOINT_KEY, WRENCH_KEY,
-                                   PolicyConfig)
+from trantac.policy.config import (ACTION_KEY, ANCHOR_KEY, GRIPPER_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WAYPOINT_KEY,
+                                   WRENCH_KEY, PolicyConfig)
 from trantac.policy.encoders import FusionTransformer, ForceEncoder, IMUEncoder
 from trantac.policy.normalize import Normalizer
 from trantac.policy.unet import ConditionalUnet1D
 from trantac.policy.vision import VisionEncoder
+from trantac.sensing.anchor import FEATURE_DIM as ANCHOR_DIM
 
 Batch = Mapping[str, torch.Tensor]
 _VISION, _IMU, _FORCE = 0, 1, 2
@@ -81,7 +82,8 @@ class DiffusionPolicy(nn.Module):
             obs_dim = cfg.obs_feature_dim
         elif cfg.uses_vision:
             obs_dim = cfg.obs_horizon * cfg.vision_dim
-        self.global_cond_dim = obs_dim + cfg.obs_horizon * (cfg.pose_dim + cfg.gripper_state) + 3 * cfg.waypoint_condition
+        self.global_cond_dim = (obs_dim + cfg.obs_horizon * (cfg.pose_dim + cfg.gripper_state) + 3 * cfg.waypoint_condition
+                                + ANCHOR_DIM * (cfg.search_anchor is not None))
         if cfg.uses_imu and cfg.touch_aux_weight > 0:  # see PolicyConfig.touch_aux_weight
             n_in = cfg.obs_horizon * len(IMU_KEYS) * cfg.imu_dim
             self.touch_head = nn.Sequential(nn.Linear(n_in, 128), nn.Mish(), nn.Linear(128, len(TOUCH_CLASSES)))
@@ -139,6 +141,8 @@ class DiffusionPolicy(nn.Module):
         state[POSE_KEY][..., 3] = state[POSE_KEY][..., 7] = 1.0  # a valid rotation (identity)
         if cfg.gripper_state:
             state[GRIPPER_KEY] = torch.zeros(b, cfg.obs_horizon, 1, device=dev)
+        if cfg.search_anchor is not None:
+            state[ANCHOR_KEY] = torch.zeros(b, ANCHOR_DIM, device=dev)
         self._fast[b] = {name: t for name, t in traces.items() if t is not None}
         # The standalone U-Net and conditioning serve only the samplers without a chunk
         # graph (DDPM): compiled on first use (_fast_graph), since each export costs
@@ -264,6 +268,8 @@ class DiffusionPolicy(nn.Module):
             state.append(self.normalizer.normalize(GRIPPER_KEY, self._check(obs, GRIPPER_KEY, (1,))).flatten(1))
         if cfg.waypoint_condition:  # see PolicyConfig.waypoint_condition
             state.append(self.waypoint_head(parts[0][:, -1, 0]).detach())
+        if cfg.search_anchor is not None:  # (B, 3): the latest step's offset from the anchor (sensing/anchor.py)
+            state.append(self._check_anchor(obs))
         return torch.cat([*feats, *state], dim=-1), imu_tok
 
     # ---------------------------------------------------------------- training
@@ -320,7 +326,18 @@ class DiffusionPolicy(nn.Module):
         state = {POSE_KEY: self._check(obs, POSE_KEY, (cfg.pose_dim,))}
         if cfg.gripper_state:
             state[GRIPPER_KEY] = self._check(obs, GRIPPER_KEY, (1,))
+        if cfg.search_anchor is not None:
+            state[ANCHOR_KEY] = self._check_anchor(obs)
         return state
+
+    def _check_anchor(self, obs: Batch) -> torch.Tensor:
+        if ANCHOR_KEY not in obs:
+            raise KeyError(f"a policy with a search anchor needs {ANCHOR_KEY!r} (the dataset and the "
+                           f"runner compute it from the pose: trantac.sensing.anchor)")
+        x = obs[ANCHOR_KEY]
+        if x.ndim != 2 or x.shape[1] != ANCHOR_DIM:
+            raise ValueError(f"{ANCHOR_KEY} must be (B, {ANCHOR_DIM}), got {tuple(x.shape)}")
+        return x.float()
 
     def _sampling_unet(self, batch_size: int):
         fn = self._fast_graph(batch_size, "unet")

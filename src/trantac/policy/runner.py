@@ -15,9 +15,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from trantac.policy.config import IMU_KEYS, POSE_KEY, PolicyConfig
+from trantac.policy.config import ANCHOR_KEY, IMU_KEYS, POSE_KEY, PolicyConfig
 from trantac.policy.model import DiffusionPolicy
 from trantac.policy.policy_dir import load_pretrained
+from trantac.sensing.anchor import AnchorTracker
 from trantac.sensing.motion import frames_per_window, pose_accelerations, remove_hand_motion
 
 
@@ -80,6 +81,9 @@ class PolicyRunner:
         # acceleration at as many frames as one IMU window reaches over (oldest first)
         self._poses: deque[np.ndarray] = deque(maxlen=3)
         self._hand_acc: deque[np.ndarray] = deque(maxlen=frames_per_window(self.config.imu_window))
+        # PolicyConfig.search_anchor: the anchor, and the latest observation's offset from it
+        self._anchor = None if self.config.search_anchor is None else AnchorTracker(self.config.search_anchor)
+        self._anchor_feature: np.ndarray | None = None
         if self.seed is None:
             self.generator.seed()
         else:
@@ -90,6 +94,8 @@ class PolicyRunner:
         first one after reset fills the queue, as if the robot had stood still."""
         if self.config.imu_motion_removal and self.config.uses_imu:
             self._track_hand(obs_step[POSE_KEY])
+        if self._anchor is not None:
+            self._anchor_feature = self._anchor.update(np.asarray(obs_step[POSE_KEY])[:3])
         for key in self.keys:
             if key not in obs_step:
                 raise KeyError(f"variant {self.config.variant!r} needs observation {key!r}; "
@@ -131,7 +137,10 @@ class PolicyRunner:
         """The network input: each key (1, To, ...)."""
         if not self.ready:
             raise RuntimeError("predict_chunk() before any observe(): call observe(obs) first")
-        return {k: torch.stack(list(q))[None] for k, q in self._queues.items()}
+        out = {k: torch.stack(list(q))[None] for k, q in self._queues.items()}
+        if self._anchor_feature is not None:
+            out[ANCHOR_KEY] = torch.as_tensor(self._anchor_feature, device=self.device)[None]
+        return out
 
     def frame_features(self) -> list[torch.Tensor] | None:
         """The To observed frames' encoder features, (1, To, k, D) per modality, encoding

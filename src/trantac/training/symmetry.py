@@ -59,8 +59,10 @@ _CHANNEL_SIGNS = torch.tensor([signs for _, signs in _MAPS])  # (4, 6) per eleme
 
 
 def mirrorable(policy_config) -> bool:
-    """Whether a variant's inputs can be mirrored: not the camera nor the wrench."""
-    return not (policy_config.uses_vision or policy_config.uses_force)
+    """Whether a variant's inputs can be mirrored: not the camera nor the wrench, nor a
+    search anchor (a world-frame offset: the mirror is through the hand's frame)."""
+    return not (policy_config.uses_vision or policy_config.uses_force
+                or getattr(policy_config, "search_anchor", None) is not None)
 
 
 def mirror_batch(batch: dict[str, torch.Tensor], element: torch.Tensor) -> dict[str, torch.Tensor]:

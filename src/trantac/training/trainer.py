@@ -19,10 +19,11 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from trantac.policy.config import ACTION_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WAYPOINT_KEY, PolicyConfig
+from trantac.policy.config import ACTION_KEY, ANCHOR_KEY, IMAGE_KEY, IMU_KEYS, POSE_KEY, WAYPOINT_KEY, PolicyConfig
 from trantac.policy.model import DiffusionPolicy, count_parameters
 from trantac.policy.policy_dir import save_pretrained
 from trantac.provenance import provenance
+from trantac.sensing.anchor import FEATURE_DIM as ANCHOR_DIM
 from trantac.training import distributed as dist_util
 from trantac.training.resume_state import latest_checkpoint, load_checkpoint, optimizer_from_files, save_checkpoint
 from trantac.training.config import SYMMETRIES, TrainConfig
@@ -74,7 +75,8 @@ class Trainer:
         self.local_batch = train_config.batch_size // self.world
 
         keys = (*policy_config.observation_keys, ACTION_KEY,
-                *((WAYPOINT_KEY,) if policy_config.has_waypoint_head else ()))
+                *((WAYPOINT_KEY,) if policy_config.has_waypoint_head else ()),
+                *((ANCHOR_KEY,) if policy_config.search_anchor is not None else ()))
         if train_config.symmetry != "off" and not mirrorable(policy_config):
             raise ValueError(f"symmetry augmentation mirrors IMU, pose and actions only; the "
                              f"{policy_config.variant!r} variant reads the camera or the wrench")
@@ -84,6 +86,9 @@ class Trainer:
         if getattr(dataset, "imu_motion_removal", policy_config.imu_motion_removal) != policy_config.imu_motion_removal:
             raise ValueError(f"the dataset's imu_motion_removal is {dataset.imu_motion_removal}, the policy config's "
                              f"{policy_config.imu_motion_removal}: build it with WindowDataset.for_policy(path, config)")
+        if getattr(dataset, "search_anchor", policy_config.search_anchor) != policy_config.search_anchor:
+            raise ValueError(f"the dataset's search_anchor is {dataset.search_anchor}, the policy config's "
+                             f"{policy_config.search_anchor}: build it with WindowDataset.for_policy(path, config)")
         if train_config.imu_tilt_mix > 0 and not (policy_config.uses_imu and policy_config.imu_tare > 0):
             raise ValueError("imu_tilt_mix mixes the tared IMU's turns: it needs an IMU variant with imu_tare > 0")
         self.cache = TensorCache(dataset, keys, progress=train_config.progress and self.is_main)
@@ -133,6 +138,8 @@ class Trainer:
             got = self.cache.shape(key)
             if key == WAYPOINT_KEY:
                 exp = (3,)
+            elif key == ANCHOR_KEY:
+                exp = (ANCHOR_DIM,)
             elif key == ACTION_KEY:
                 exp = (c.action_horizon, c.action_dim)
             else:

@@ -90,3 +90,14 @@ def evaluate(task: TaskSpec, cfg: InsertionWorldConfig, hole_pos: np.ndarray, ho
     depth = min(depths)
     return {"depth": depth, "depths": depths, "inside_opening": all(inside),
             "success_depth": task.success_depth, "success": bool(all(inside) and depth >= task.success_depth)}
+
+
+def search_anchor(task: TaskSpec, above: float = 1.5e-3, radius: float = 15e-3) -> tuple[float, float, float, float]:
+    """PolicyConfig.search_anchor for a task: the port's nominal place (the board is drawn
+    about the world origin), the TCP height at which the object's bottom is `above` the
+    top face in the nominal grasp, and a lateral gate well inside the object's start
+    (object_offset: 55-75 mm off), so that the grasp beside the board never sets it."""
+    if not 0 < radius < 0.8 * float(np.hypot(*task.object_offset)):
+        raise ValueError(f"radius must be positive and well inside the object's start offset, got {radius}")
+    return (0.0, 0.0, float(task.grip_height + above), float(radius))
+
