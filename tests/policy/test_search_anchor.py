@@ -89,3 +89,39 @@ def test_training_samples_and_the_runner_agree_and_the_network_reads_it(tmp_path
     for k in range(len(ep.frame_t)):
         fast.observe({POSE: plain[k][POSE][-1]})
     assert fast.predict_chunk().shape == (cfg.action_horizon, cfg.action_dim)
+
+
+def test_the_train_cli_fills_a_tasks_spec():
+    from trantac.cli.train import _task_anchor
+
+    assert _task_anchor("key") == search_anchor(get_task("key"))
+    with pytest.raises(ValueError, match="Experiment 1 task"):
+        _task_anchor("prism40")
+
+
+def test_the_tips_read_nothing_before_the_anchor_in_training_and_at_run_time(tmp_path):
+    path = tmp_path / "s.zarr"
+    with EpisodeStore(path, fsync=False) as st:
+        write_synthetic(st, 0, SynthConfig(duration_s=1.0, image_hw=None))
+    raw = WindowDataset(path, obs_horizon=1, action_horizon=4, imu_window=146, imu_tare=40, images=False)
+    pose = raw.episodes[0].pose
+    prior_min = np.minimum.accumulate(pose[:, 2])
+    k0 = next(k for k in range(len(pose) // 4, len(pose)) if pose[k, 2] < prior_min[k - 1])
+    spec = (float(pose[0, 0]), float(pose[0, 1]), float(0.5 * (pose[k0, 2] + prior_min[k0 - 1])), 0.05)
+    cfg = tiny_config("tactile", ee_frame=False, imu_window=146, imu_tare=40, search_anchor=spec,
+                      imu_from_anchor=True)
+    ds = WindowDataset.for_policy(path, cfg, images=False)
+    L, R = "observation.imu.left", "observation.imu.right"
+    assert not ds[k0 - 1][L].any() and ds[k0 - 1][R].shape == (2, 146, 6)
+    assert not ds[k0][L][0].any() and ds[k0][L][1].any()  # the older frame before, the newer after
+    pol = DiffusionPolicy(cfg)
+    pol.normalizer.fit(ds.stats())
+    runner = PolicyRunner(pol, num_inference_steps=2, fast=False)
+    runner.reset()
+    for k in range(len(pose)):
+        r = raw[k]
+        runner.observe({L: r[L][0], R: r[R][0], POSE: r[POSE][0]})
+        for key in (L, R):
+            np.testing.assert_allclose(runner.batch()[key][0].numpy(), ds[k][key], atol=2e-5)
+    with pytest.raises(ValueError, match="imu_from_anchor"):
+        tiny_config("vision", ee_frame=False, search_anchor=spec, imu_from_anchor=True)

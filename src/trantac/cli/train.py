@@ -44,6 +44,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the conditioning for demonstrations that grasp (absolute height, the gripper's "
                         "opening: trantac.policy.config.GRASPING_CHANGES); auto: where the demonstrations "
                         "open or close the gripper, as Experiment 1's do")
+    p.add_argument("--search-anchor", metavar="TASK",
+                   help="condition on the hand's offset from where it first came down over TASK's port "
+                        "(PolicyConfig.search_anchor, the spec from trantac.sim.insertion.tasks.search_anchor); "
+                        "an Experiment 1 task: fmb_rect, fmb_circle_square, usb, key")
     p.add_argument("--vision-pretrained", help="torchvision resnet18 weights (.safetensors) for --preset paper")
     p.add_argument("--set", dest="config_set", action="append", default=[], metavar="FIELD=VALUE",
                    help="any PolicyConfig field over the preset, VALUE in JSON (repeatable), e.g. "
@@ -83,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
     if args.vision_pretrained:
         overrides.update(vision_pretrained=args.vision_pretrained, vision_backbone="resnet18")
     try:
+        if args.search_anchor:
+            overrides["search_anchor"] = _task_anchor(args.search_anchor)
         overrides.update(_config_settings(args.config_set))
         # the probe only sets the dataset's horizons and windows; with the grasping changes
         # in it (unless they are off) overrides that need them (absolute_height) validate
@@ -108,6 +114,15 @@ def run(args: argparse.Namespace) -> int:
     if trainer.is_main:
         print(f"policy written to {out} (loss curve {Path(out) / 'loss.png'})")
     return 0
+
+
+def _task_anchor(task: str) -> tuple[float, float, float, float]:
+    from trantac.sim.insertion.parts import TASKS, get_task
+    from trantac.sim.insertion.tasks import search_anchor
+
+    if task not in TASKS:
+        raise ValueError(f"--search-anchor takes an Experiment 1 task ({', '.join(TASKS)}), got {task!r}")
+    return search_anchor(get_task(task))
 
 
 def _config_settings(items: list[str], cls=None, option: str = "--set") -> dict:

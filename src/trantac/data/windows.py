@@ -165,7 +165,8 @@ class WindowDataset:
     def __init__(self, path: str | os.PathLike, obs_horizon: int = 2, action_horizon: int = 16,
                  imu_window: int = IMU_WINDOW, episodes: list[int] | None = None, images: bool = True,
                  gap_factor: float = 1.5, imu_tare: int = 0, imu_motion_removal: bool = False,
-                 search_anchor: tuple[float, float, float, float] | None = None):
+                 search_anchor: tuple[float, float, float, float] | None = None,
+                 imu_from_anchor: bool = False):
         """Every frame of every episode starts one sample, episode by episode.
         imu_tare n > 0: zero each tip's IMU at the episode start, as the runtime does
         (trantac.policy.PolicyRunner, PolicyConfig.imu_tare): every sample minus the mean
@@ -173,7 +174,8 @@ class WindowDataset:
         imu_motion_removal: take the hand's own acceleration off the accelerometer
         channels, frame by frame, as PolicyRunner does (trantac.sensing.motion).
         search_anchor (x, y, z, radius): each sample also gets the latest frame's offset
-        from the episode's search anchor (trantac.sensing.anchor), as PolicyRunner has it."""
+        from the episode's search anchor (trantac.sensing.anchor), as PolicyRunner has it.
+        imu_from_anchor: the IMU windows of frames before the anchor is set are zeros."""
         if obs_horizon < 1 or action_horizon < 1 or imu_window < 1:
             raise ValueError("obs_horizon, action_horizon and imu_window must be >= 1")
         if imu_tare < 0:
@@ -181,6 +183,9 @@ class WindowDataset:
         self.imu_tare = int(imu_tare)
         self.imu_motion_removal = bool(imu_motion_removal)
         self.search_anchor = None if search_anchor is None else tuple(float(v) for v in search_anchor)
+        if imu_from_anchor and search_anchor is None:
+            raise ValueError("imu_from_anchor needs a search_anchor")
+        self.imu_from_anchor = bool(imu_from_anchor)
         if gap_factor <= 1.0:
             raise ValueError("gap_factor must exceed 1 (a gap is longer than the usual interval)")
         self.path, self.To, self.Ta, self.W = path, obs_horizon, action_horizon, imu_window
@@ -217,7 +222,8 @@ class WindowDataset:
         return cls(path, obs_horizon=config.obs_horizon, action_horizon=config.action_horizon,
                    imu_window=config.imu_window, imu_tare=getattr(config, "imu_tare", 0),
                    imu_motion_removal=getattr(config, "imu_motion_removal", False),
-                   search_anchor=getattr(config, "search_anchor", None), **kw)
+                   search_anchor=getattr(config, "search_anchor", None),
+                   imu_from_anchor=getattr(config, "imu_from_anchor", False), **kw)
 
     def _cache(self, ep: Episode) -> _Cached:
         ft = ep.frames["t"]
@@ -261,6 +267,8 @@ class WindowDataset:
             back = np.arange(frames_per_window(self.W))[::-1]
             acc = e.hand_acc[np.clip(frames[:, None] - back[None, :], 0, None)]
             out = remove_hand_motion(out, acc, tip)
+        if self.imu_from_anchor:  # the tips read nothing before the hand is over the fixture
+            out = np.where(e.anchor[frames, 2][:, None, None] > 0, out, np.float32(0))
         return out
 
     def __getitem__(self, i: int) -> dict[str, np.ndarray]:

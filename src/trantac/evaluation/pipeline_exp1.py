@@ -49,6 +49,9 @@ class Exp1DemoConfig:
     train_overrides: dict = field(default_factory=lambda: dict(EXP1_TRAIN))  # TrainConfig fields over the preset's
     protocol: Exp1Config = field(default_factory=lambda: Exp1Config().with_gripper_latch())  # task replaced per task
     controls: bool = True  # the IMU-zeroed TranTac policy, and every row with an aid without it
+    # record every search walking its rings from one side (collect --search-side 1) and
+    # condition on the offset from the first touch (PolicyConfig.search_anchor, the task's spec)
+    search_anchor: bool = False
     workers: int = 2
     seed: int = 0
 
@@ -67,15 +70,15 @@ def quick_config() -> Exp1DemoConfig:
                           protocol=proto, workers=1)
 
 
-def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool) -> dict:
+def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool, search_side: float = 0.0) -> dict:
     from trantac.data.record_insertion import InsertionCollectConfig, collect_insertion
     from trantac.evaluation.pipeline import committed_count
 
     have = committed_count(path)
     if have >= n:
         return {"committed": 0, "already": have, "seconds": 0.0}
-    stats = collect_insertion(path, InsertionCollectConfig(task=task, episodes=n - have, images=True,
-                                                           base_seed=seed), progress=progress)
+    stats = collect_insertion(path, InsertionCollectConfig(task=task, episodes=n - have, images=True, base_seed=seed,
+                                                           search_side=search_side), progress=progress)
     stats["already"] = have
     return stats
 
@@ -88,14 +91,23 @@ def trained(out: Path, steps: int | None) -> bool:
     return steps is None or json.loads(log.read_text()).get("steps", 0) >= steps
 
 
-def train_stage(data: Path, out: Path, variant: str, cfg: Exp1DemoConfig, progress: bool) -> Path:
+def train_stage(data: Path, out: Path, variant: str, cfg: Exp1DemoConfig, progress: bool,
+                task: str | None = None) -> Path:
     if trained(out, cfg.train_steps):
         return out
     from trantac.data import WindowDataset
     from trantac.policy.config import make_config
     from trantac.training import TrainConfig, Trainer, preset_settings
 
-    pcfg = make_config(variant, "cpu", grasping=True, **cfg.policy_overrides)
+    overrides = dict(cfg.policy_overrides)
+    if cfg.search_anchor:
+        from trantac.sim.insertion.parts import get_task
+        from trantac.sim.insertion.tasks import search_anchor
+
+        if task is None:
+            raise ValueError("a search anchor is a task's: pass the task")
+        overrides["search_anchor"] = search_anchor(get_task(task))
+    pcfg = make_config(variant, "cpu", grasping=True, **overrides)
     ds = WindowDataset.for_policy(data, pcfg, images=pcfg.uses_vision)
     tset = {**preset_settings("cpu", pcfg), **cfg.train_overrides}
     if cfg.train_steps is not None:
@@ -143,14 +155,16 @@ def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = Tru
         tag = f"[{i}/{len(cfg.tasks)} {task}]"
         t = time.perf_counter()
         echo(f"{tag} collecting {cfg.episodes} demonstrations with images")
-        stats = collect_stage(out / task / "demos.zarr", task, cfg.episodes, cfg.seed, progress)
+        stats = collect_stage(out / task / "demos.zarr", task, cfg.episodes, cfg.seed, progress,
+                              search_side=1.0 if cfg.search_anchor else 0.0)
         times[f"{task}_collect_s"] = time.perf_counter() - t
         echo(f"{tag}   {stats.get('already', 0)} kept, {stats.get('committed', 0)} recorded")
         policies = {}
         for variant in VARIANTS:
             t = time.perf_counter()
             echo(f"{tag} training {variant}")
-            policies[variant] = train_stage(out / task / "demos.zarr", out / task / variant, variant, cfg, progress)
+            policies[variant] = train_stage(out / task / "demos.zarr", out / task / variant, variant, cfg, progress,
+                                            task)
             times[f"{task}_train_{variant}_s"] = time.perf_counter() - t
         t = time.perf_counter()
         echo(f"{tag} evaluating")

@@ -121,6 +121,13 @@ class PolicyConfig:
     # on history the policy never saw, and usb policies wandered 12 mm on the board. It
     # reads the pose alone, so every variant may have it.
     search_anchor: tuple[float, float, float, float] | None = None
+    # Read the tips only once the search anchor is set (needs search_anchor; IMU variants):
+    # before it, every IMU window is zeros, in training and at run time alike, as in the
+    # no-touch control. The tips are there for the touch on the board; in the grasp and
+    # the carry their readings are the hand's own motion and the part's swing, from which
+    # a usb TranTac policy read where the carry was and planned moves of 11-13 mm towards
+    # the port before it had grasped (the demonstrations move at most 1.8 mm there).
+    imu_from_anchor: bool = False
     # Model the action's rotation relative to the latest observed end-effector rotation
     # (R_latest^T R_target, as rot6d) instead of absolute. The slot's yaw, and so the
     # absolute rotation, differs per episode (+-0.6 rad) while the demonstrations never
@@ -299,6 +306,9 @@ class PolicyConfig:
             if len(self.search_anchor) != 4 or not float(self.search_anchor[3]) > 0:
                 raise ValueError(f"search_anchor is (x, y, z, radius) with radius > 0, got {self.search_anchor}")
             self.search_anchor = tuple(float(v) for v in self.search_anchor)
+        if self.imu_from_anchor and (self.search_anchor is None or not self.uses_imu):
+            raise ValueError("imu_from_anchor zeroes the tips until the search anchor is set: it needs an IMU "
+                             "variant with search_anchor")
         if self.waypoint_condition and not self.has_waypoint_head:
             raise ValueError("waypoint_condition needs the waypoint head: a camera variant with waypoint_aux_weight > 0")
         if not 0.0 <= self.dropout < 1.0:

@@ -112,6 +112,8 @@ class PolicyRunner:
                 tip = "left" if key == IMU_KEYS[0] else "right"
                 x = torch.as_tensor(remove_hand_motion(x.cpu().numpy(), np.stack(self._hand_acc), tip),
                                     device=self.device)
+            if key in IMU_KEYS and self.config.imu_from_anchor and self._anchor.anchor_xy is None:
+                x = torch.zeros_like(x)  # the tips read nothing before the hand is over the fixture
             q = self._queues[key]
             if not q:
                 q.extend([x] * self.config.obs_horizon)

@@ -86,6 +86,9 @@ class Trainer:
         if getattr(dataset, "imu_motion_removal", policy_config.imu_motion_removal) != policy_config.imu_motion_removal:
             raise ValueError(f"the dataset's imu_motion_removal is {dataset.imu_motion_removal}, the policy config's "
                              f"{policy_config.imu_motion_removal}: build it with WindowDataset.for_policy(path, config)")
+        if getattr(dataset, "imu_from_anchor", policy_config.imu_from_anchor) != policy_config.imu_from_anchor:
+            raise ValueError(f"the dataset's imu_from_anchor is {dataset.imu_from_anchor}, the policy config's "
+                             f"{policy_config.imu_from_anchor}: build it with WindowDataset.for_policy(path, config)")
         if getattr(dataset, "search_anchor", policy_config.search_anchor) != policy_config.search_anchor:
             raise ValueError(f"the dataset's search_anchor is {dataset.search_anchor}, the policy config's "
                              f"{policy_config.search_anchor}: build it with WindowDataset.for_policy(path, config)")
