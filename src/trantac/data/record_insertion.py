@@ -61,8 +61,8 @@ def demonstrator_config(cfg: InsertionCollectConfig):
     from trantac.demonstrators.insertion import InsertionDemoConfig
     from trantac.demonstrators.perturb import PerturbConfig
 
-    return InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames, perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3),
-                               search_side=cfg.search_side)
+    return InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames,
+                               perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3), search_side=cfg.search_side)
 
 
 def _meta(cfg: InsertionCollectConfig, env, seed: int, agent) -> dict:

@@ -82,8 +82,8 @@ class DiffusionPolicy(nn.Module):
             obs_dim = cfg.obs_feature_dim
         elif cfg.uses_vision:
             obs_dim = cfg.obs_horizon * cfg.vision_dim
-        self.global_cond_dim = (obs_dim + cfg.obs_horizon * (cfg.pose_dim + cfg.gripper_state) + 3 * cfg.waypoint_condition
-                                + ANCHOR_DIM * (cfg.search_anchor is not None))
+        self.global_cond_dim = (obs_dim + cfg.obs_horizon * (cfg.pose_dim + cfg.gripper_state)
+                                + 3 * cfg.waypoint_condition + ANCHOR_DIM * (cfg.search_anchor is not None))
         if cfg.uses_imu and cfg.touch_aux_weight > 0:  # see PolicyConfig.touch_aux_weight
             n_in = cfg.obs_horizon * len(IMU_KEYS) * cfg.imu_dim
             self.touch_head = nn.Sequential(nn.Linear(n_in, 128), nn.Mish(), nn.Linear(128, len(TOUCH_CLASSES)))
