@@ -9,7 +9,8 @@ The truth is the tool point of the nominal grasp before the object is held, and 
 the tool point that puts the object's bottom over the hole. Printed per call (every
 `--every`-th): time, stage, the hand, the head's lateral (world x, y) error, how far the
 hand still is from the truth sideways and, before the grasp, the head's height error and
-how far above the grasp's height the hand is (mm); then the median lateral error before
+how far above the grasp's height the hand is (mm), and with a search anchor
+(PolicyConfig.search_anchor) the hand's offset from it; then the median lateral error before
 and after the grasp. Open loop, on recorded demonstrations, `experiments/reach_agreement.py`
 gives the same head's error.
 """
@@ -62,7 +63,8 @@ class _Traced:
                           "error_mm": 1e3 * float(np.linalg.norm((guess - truth)[:2])),
                           "z_error_mm": 1e3 * float(guess[2] - truth[2]),
                           "to_go_mm": 1e3 * float(np.linalg.norm((pose[:3] - truth)[:2])),
-                          "above_mm": 1e3 * float(pose[2] - truth[2])})
+                          "above_mm": 1e3 * float(pose[2] - truth[2]),
+                          "anchor": batch.get("observation.state.search_anchor")})
         return chunk
 
 
@@ -98,14 +100,17 @@ def main(argv: list[str] | None = None) -> int:
     pol = _Traced(PretrainedPolicy(a.policy)(), env.unwrapped.world)
     r = run_exp1_rollout(env, pol, Exp1Spec(a.task, 0, a.seed), Exp1Config(task=a.task, loop=loop))
     print(f"{'t (s)':>6s} {'stage':10s} {'hand (mm)':>24s} {'head error':>10s} {'height':>8s} {'to go':>7s} "
-          f"{'above':>7s}")
+          f"{'above':>7s} {'anchor (mm)' if pcfg.search_anchor is not None else ''}")
     for i, row in enumerate(pol.rows):
         if i % a.every == 0:
             hand = " ".join(f"{1e3 * v:7.1f}" for v in row["hand"])
             z = "" if row["held"] else f"{row['z_error_mm']:+6.1f}"
             above = "" if row["held"] else f"{row['above_mm']:+6.1f}"
+            anchor = row["anchor"]
+            anchor = "" if anchor is None else ("not set" if not anchor[0, 2] else
+                                                 f"{float(anchor[0, 0]):+5.1f} {float(anchor[0, 1]):+5.1f}")
             print(f"{row['t']:6.2f} {row['stage']:10s} {hand:>24s} {row['error_mm']:8.1f} mm {z:>8s} "
-                  f"{row['to_go_mm']:5.1f} mm {above:>7s}")
+                  f"{row['to_go_mm']:5.1f} mm {above:>7s} {anchor}")
     for held, name in ((False, "before the grasp"), (True, "holding")):
         err = [row["error_mm"] for row in pol.rows if row["held"] == held]
         if err:

@@ -192,3 +192,24 @@ def test_height_floor_clamps_targets_to_the_lowest_demonstrated_height(tmp_path)
     assert float(loaded.height_floor) == pytest.approx(0.0035)
     with pytest.raises(ValueError, match="height floor"):
         plain.fit_height_floor(demos)
+
+
+def test_height_ceiling_clamps_targets_to_the_highest_demonstrated_height(tmp_path):
+    from trantac.policy.policy_dir import load_pretrained, save_pretrained
+
+    kw = dict(ee_frame=False, relative_rotation=False)
+    plain = DiffusionPolicy(make_config("proprio", "cpu", **kw))
+    model = DiffusionPolicy(make_config("proprio", "cpu", height_floor=True, height_ceiling=True, **kw))
+    demos = torch.zeros(8, 16, 10, dtype=torch.float64)
+    demos[..., 2] = torch.linspace(0.0035, 0.0405, 8, dtype=torch.float64)[:, None]
+    model.fit_height_floor(demos)
+    pose = _pose(0.0, pos=(0.1, -0.2, 0.038))  # 2.5 mm under the ceiling
+    steps = torch.zeros(1, 16, 10, dtype=torch.float64)
+    steps[..., 2] = 0.5e-3  # 0.5 mm up per row
+    free, capped = plain.from_model_actions(steps, pose), model.from_model_actions(steps, pose)
+    assert float(free[..., 2].max()) == pytest.approx(0.038 + 8e-3)
+    np.testing.assert_allclose(capped[..., 2].numpy(), np.minimum(free[..., 2].numpy(), 0.0405))
+    _fit_normaliser(model, demos, demos[:, :2, :9].clone())
+    save_pretrained(model, tmp_path / "p")
+    loaded = load_pretrained(tmp_path / "p")
+    assert float(loaded.height_ceiling) == pytest.approx(0.0405) and float(loaded.height_floor) == pytest.approx(0.0035)

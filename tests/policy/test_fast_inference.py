@@ -7,14 +7,16 @@ import torch
 
 from _policy_helpers import fake_obs, tiny_config
 from trantac.policy import DiffusionPolicy, PolicyRunner
-from trantac.policy.config import GRIPPER_KEY, VARIANTS
+from trantac.policy.config import ANCHOR_KEY, GRIPPER_KEY, VARIANTS
 from trantac.policy.fast import OrtModule, _UnfoldConv1d, lowered_unet
 from trantac.training.distill import student_config
 
 CASES = [(v, {}) for v in sorted(VARIANTS)] + [("vision", {"gripper_state": True})] + [
     (v, {"waypoint_aux_weight": 1.0, "waypoint_condition": True}) for v in ("vision", "trantac")] + [
     ("trantac", {"gripper_state": True, "ee_frame": False, "absolute_height": True}),
-    ("vision", {"gripper_state": True, "ee_frame": False, "height_floor": True, "absolute_xy": True})]
+    ("vision", {"gripper_state": True, "ee_frame": False, "height_floor": True, "absolute_xy": True}),
+    ("vision", {"gripper_state": True, "ee_frame": False, "height_ceiling": True,
+                "search_anchor": (0.0, 0.0, 0.03, 0.015)})]
 
 
 def _policy(variant, student=False, **kw):
@@ -23,12 +25,16 @@ def _policy(variant, student=False, **kw):
     pol = DiffusionPolicy(student_config(cfg, solver_steps=4) if student else cfg).eval()
     if cfg.height_floor:  # a floor the random chunks cross, so that the clamp is compiled too
         pol.height_floor.fill_(0.0)
+    if cfg.height_ceiling:
+        pol.height_ceiling.fill_(0.0)
     return pol
 
 
 def _obs(cfg, seed=0):
     obs = {k: v for k, v in fake_obs(cfg, b=1, seed=seed).items() if k != "action"}
     obs[GRIPPER_KEY] = torch.rand(1, cfg.obs_horizon, 1) * 0.08
+    if cfg.search_anchor is not None:
+        obs[ANCHOR_KEY] = torch.tensor([[0.6, -1.2, 1.0]])
     return obs
 
 

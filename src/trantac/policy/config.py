@@ -101,6 +101,11 @@ class PolicyConfig:
     # to. Modelling the height absolutely (above) bounds it as well, at the price of the
     # step's resolution: on usb such a policy hovered 2-12 mm above the grasp.
     height_floor: bool = False
+    # The same from above: clamp every target's height at the highest action height of
+    # the training data. Relative steps with a small upward bias add up: usb vision
+    # policies crept 6-10 mm above the demonstrated carry height near the port, where the
+    # wrist camera sees the port from further than in any demonstration, and hovered there.
+    height_ceiling: bool = False
     # Condition on the latest step's world x, y too (world frame only: needs
     # ee_frame=False). Where the slot is placed at random (Experiment 2) absolute xy says
     # nothing about the task (docs/findings.md, "Training recipe").

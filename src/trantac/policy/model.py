@@ -55,6 +55,8 @@ class DiffusionPolicy(nn.Module):
         self.normalizer = Normalizer(specs)
         if cfg.height_floor:  # fitted by the trainer (fit_height_floor); -inf: no floor yet
             self.register_buffer("height_floor", torch.tensor(float("-inf")))
+        if cfg.height_ceiling:  # fitted by the trainer (fit_height_floor); +inf: no ceiling yet
+            self.register_buffer("height_ceiling", torch.tensor(float("inf")))
 
         modalities: list[int] = []
         if cfg.uses_vision:
@@ -475,14 +477,21 @@ class DiffusionPolicy(nn.Module):
             out[..., 2] = action[..., 2]
         if self.config.height_floor:
             out[..., 2] = torch.maximum(out[..., 2], self.height_floor.to(out.dtype))
+        if self.config.height_ceiling:
+            out[..., 2] = torch.minimum(out[..., 2], self.height_ceiling.to(out.dtype))
         return out
 
     def fit_height_floor(self, actions: torch.Tensor) -> None:
         """The lowest height (world z) of (N, Ta, A) absolute training actions becomes the
-        floor of every target (PolicyConfig.height_floor)."""
-        if not self.config.height_floor:
-            raise ValueError("this policy has no height floor (PolicyConfig.height_floor is off)")
-        self.height_floor.fill_(float(actions[..., 2].min()))
+        floor of every target (PolicyConfig.height_floor), the highest its ceiling
+        (PolicyConfig.height_ceiling)."""
+        if not (self.config.height_floor or self.config.height_ceiling):
+            raise ValueError("this policy has no height floor or ceiling (PolicyConfig.height_floor, "
+                             "height_ceiling are off)")
+        if self.config.height_floor:
+            self.height_floor.fill_(float(actions[..., 2].min()))
+        if self.config.height_ceiling:
+            self.height_ceiling.fill_(float(actions[..., 2].max()))
 
     def to_model_pose(self, pose: torch.Tensor) -> torch.Tensor:
         """(B, To, 9) poses -> the conditioning pose: each step's xy minus the latest step's

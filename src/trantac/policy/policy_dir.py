@@ -56,4 +56,6 @@ def load_pretrained(directory: str | Path, use_ema: bool = True,
         raise ValueError(f"{directory}: normalisation statistics were never fitted")
     if config.height_floor and not torch.isfinite(policy.height_floor):
         raise ValueError(f"{directory}: the height floor (PolicyConfig.height_floor) was never fitted")
+    if config.height_ceiling and not torch.isfinite(policy.height_ceiling):
+        raise ValueError(f"{directory}: the height ceiling (PolicyConfig.height_ceiling) was never fitted")
     return policy.to(device).eval()

@@ -126,7 +126,7 @@ class Trainer:
         stats[ACTION_KEY] = self.policy.action_stats(self.cache.data[ACTION_KEY], self.cache.data[POSE_KEY])
         stats[POSE_KEY] = self.policy.pose_stats(self.cache.data[POSE_KEY])
         self.policy.normalizer.fit(stats)
-        if self.pcfg.height_floor:
+        if self.pcfg.height_floor or self.pcfg.height_ceiling:
             self.policy.fit_height_floor(self.cache.data[ACTION_KEY])
 
     # ------------------------------------------------------------------ setup
