@@ -125,3 +125,16 @@ def test_the_tips_read_nothing_before_the_anchor_in_training_and_at_run_time(tmp
             np.testing.assert_allclose(runner.batch()[key][0].numpy(), ds[k][key], atol=2e-5)
     with pytest.raises(ValueError, match="imu_from_anchor"):
         tiny_config("vision", ee_frame=False, search_anchor=spec, imu_from_anchor=True)
+
+
+def test_the_experiment_1_demo_gives_each_task_its_anchor():
+    import dataclasses
+
+    from trantac.evaluation.pipeline_exp1 import Exp1DemoConfig, policy_config
+
+    plain = Exp1DemoConfig()
+    assert policy_config("vision", plain, "usb").search_anchor is None
+    anchored = dataclasses.replace(plain, search_anchor=True)
+    assert policy_config("trantac", anchored, "key").search_anchor == search_anchor(get_task("key"))
+    with pytest.raises(ValueError, match="task"):
+        policy_config("vision", anchored)

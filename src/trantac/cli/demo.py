@@ -37,6 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "test time (zeroed), also a proprio policy trained without touch (all: the full "
                    "run's default; quick: zeroed), or none")
     p.add_argument("--train-steps", type=int, help="optimisation steps (default: the cpu preset's)")
+    p.add_argument("--search-anchor", action="store_true",
+                   help="Experiment 1: record every touch search walking its rings from one side and condition "
+                   "the policies on the hand's offset from the first touch (PolicyConfig.search_anchor)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
 
@@ -46,8 +49,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.experiment == 1:
         return run_exp1(args)
-    if args.task:
-        print("error: --task is Experiment 1's (--experiment 1)")
+    if args.task or args.search_anchor:
+        print("error: --task and --search-anchor are Experiment 1's (--experiment 1)")
         return 2
 
     from trantac.evaluation.pipeline import full_config, quick_config, run_demo
@@ -73,6 +76,8 @@ def run_exp1(args: argparse.Namespace) -> int:
         return 2
     cfg = quick_config() if args.quick else Exp1DemoConfig()
     changes = {k: v for k, v in (("workers", args.workers), ("train_steps", args.train_steps)) if v is not None}
+    if args.search_anchor:
+        changes["search_anchor"] = True
     if args.task:
         changes["tasks"] = (args.task,)
         changes["protocol"] = dataclasses.replace(cfg.protocol, task=args.task)

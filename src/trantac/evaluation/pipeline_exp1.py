@@ -91,13 +91,9 @@ def trained(out: Path, steps: int | None) -> bool:
     return steps is None or json.loads(log.read_text()).get("steps", 0) >= steps
 
 
-def train_stage(data: Path, out: Path, variant: str, cfg: Exp1DemoConfig, progress: bool,
-                task: str | None = None) -> Path:
-    if trained(out, cfg.train_steps):
-        return out
-    from trantac.data import WindowDataset
+def policy_config(variant: str, cfg: Exp1DemoConfig, task: str | None = None):
+    """The PolicyConfig the demo trains for a variant (and, with the search anchor, a task)."""
     from trantac.policy.config import make_config
-    from trantac.training import TrainConfig, Trainer, preset_settings
 
     overrides = dict(cfg.policy_overrides)
     if cfg.search_anchor:
@@ -107,7 +103,17 @@ def train_stage(data: Path, out: Path, variant: str, cfg: Exp1DemoConfig, progre
         if task is None:
             raise ValueError("a search anchor is a task's: pass the task")
         overrides["search_anchor"] = search_anchor(get_task(task))
-    pcfg = make_config(variant, "cpu", grasping=True, **overrides)
+    return make_config(variant, "cpu", grasping=True, **overrides)
+
+
+def train_stage(data: Path, out: Path, variant: str, cfg: Exp1DemoConfig, progress: bool,
+                task: str | None = None) -> Path:
+    if trained(out, cfg.train_steps):
+        return out
+    from trantac.data import WindowDataset
+    from trantac.training import TrainConfig, Trainer, preset_settings
+
+    pcfg = policy_config(variant, cfg, task)
     ds = WindowDataset.for_policy(data, pcfg, images=pcfg.uses_vision)
     tset = {**preset_settings("cpu", pcfg), **cfg.train_overrides}
     if cfg.train_steps is not None:
