@@ -270,3 +270,20 @@ def test_a_fixed_search_side_walks_every_ring_from_that_side():
     assert drawn == {1.0, -1.0}
     with pytest.raises(ValueError, match="search_side"):
         InsertionDemoConfig(search_side=0.5)
+
+
+def test_an_off_centre_grasp_keeps_the_part_where_it_is_seen():
+    """The stand-in world holds the part at the nominal grasp whatever the hand does, so
+    only the belief is checked here; MuJoCo's grasp is the collection's (trantac collect
+    --grasp-offset)."""
+    base = InsertionDemoConfig()
+    agent = _run(base, 2)[2]
+    seen = agent.scene.grasp_pos + agent.scene.grasp_R @ agent.scene.object_in_grasp
+    moved = agent.scene.grasped_off_centre(2.5e-3)
+    np.testing.assert_allclose(moved.grasp_pos + moved.grasp_R @ moved.object_in_grasp, seen, atol=1e-12)
+    np.testing.assert_allclose(moved.grasp_pos - agent.scene.grasp_pos, 2.5e-3 * agent.scene.grasp_R[:, 0])
+    assert abs(agent.scene.grasp_R[2, 0]) < 1e-9  # along the pads' face, horizontal
+    _, _, off = _run(InsertionDemoConfig(grasp_offset=(2e-3, 2.5e-3), max_time=2.0), 2)
+    shift = off.scene.grasp_pos - agent.scene.grasp_pos
+    assert 2e-3 - 1e-9 <= np.linalg.norm(shift) <= 2.5e-3 + 1e-9
+    assert off.search_sign == agent.search_sign and off.press == agent.press  # the other draws stay

@@ -35,6 +35,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the side each ring of the touch search is walked round from: 0 draws it per "
                    "episode (default), 1 or -1 fixes it (the next touch point then depends on the offset "
                    "from the first touch alone, which PolicyConfig.search_anchor shows a policy)")
+    g.add_argument("--grasp-offset", type=float, default=0.0, metavar="MM",
+                   help="grasp each part deliberately off its centre along the pads' face by up to this many "
+                   "mm (uniform, random sign; the demonstrator carries it accordingly), so that the "
+                   "demonstrations show off-centre parts carried to the hole (default 0: none)")
     g.add_argument("--no-contact-strategy", action="store_true",
                    help="with --evaluate-demonstrator: the ablation that goes straight down and pushes")
     g.add_argument("--both-strategies", action="store_true",
@@ -78,7 +82,7 @@ def run_insertion(args) -> int:
     cfg = InsertionCollectConfig(task=args.task, episodes=args.episodes, images=not args.no_images,
                                  base_seed=args.seed, clearance=_clearances(args.clearance)[0],
                                  keep_failures=args.keep_failures, perturb_mm=args.perturb,
-                                 search_side=args.search_side)
+                                 search_side=args.search_side, grasp_offset_mm=args.grasp_offset)
     from trantac.cli.collect import print_collected
 
     collect = collect_insertion

@@ -40,6 +40,8 @@ class InsertionCollectConfig:
     perturb_mm: float = 0.0
     # InsertionDemoConfig.search_side: 0 draws the side each ring of the search starts from
     search_side: float = 0.0
+    # mm, largest |offset| of a deliberate off-centre grasp (InsertionDemoConfig.grasp_offset)
+    grasp_offset_mm: float = 0.0
 
     def __post_init__(self) -> None:
         from trantac.demonstrators.insertion_eval import TASKS
@@ -51,6 +53,8 @@ class InsertionCollectConfig:
         from trantac.demonstrators.perturb import PerturbConfig
 
         PerturbConfig(std=self.perturb_mm * 1e-3)  # its bounds are the disturbance's own
+        if not 0 <= self.grasp_offset_mm <= 4.0:
+            raise ValueError(f"grasp_offset_mm must be in [0, 4] (the pads are 11 mm wide), got {self.grasp_offset_mm}")
         if not 0 < self.clearance < 0.01:
             raise ValueError(f"clearance must be in (0, 10 mm) per side, got {self.clearance}")
 
@@ -62,7 +66,8 @@ def demonstrator_config(cfg: InsertionCollectConfig):
     from trantac.demonstrators.perturb import PerturbConfig
 
     return InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames,
-                               perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3), search_side=cfg.search_side)
+                               perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3), search_side=cfg.search_side,
+                               grasp_offset=(0.0, cfg.grasp_offset_mm * 1e-3))
 
 
 def _meta(cfg: InsertionCollectConfig, env, seed: int, agent) -> dict:

@@ -105,6 +105,13 @@ class InsertionDemoConfig:
     # point is a function of where the hand is relative to the first touch alone (what a
     # policy conditioned on that offset, PolicyConfig.search_anchor, can imitate)
     search_side: float = 0.0
+    # m, |offset| of a deliberate grasp off the part's centre along the pads' face (gripper
+    # x, the direction the closing fingers do not centre), drawn per episode with a random
+    # sign; the demonstrator knows it and carries the part to the hole accordingly. A
+    # policy grasps a few millimetres off centre (2-4 mm, traced on usb); demonstrations
+    # that all grasp within the sight error (grasp_error) show no carry of an off-centre
+    # part. (0, 0): none, and nothing more is drawn.
+    grasp_offset: tuple[float, float] = (0.0, 0.0)
     # a touch felt while the object is still this far above the board as seen is no touch
     # (the F/T sensor's noise can cross the threshold in free air): the descent goes on
     touch_window: float = 2.0e-3
@@ -134,7 +141,7 @@ class InsertionDemoConfig:
     def __post_init__(self) -> None:
         for name in ("hole_error", "grasp_error", "reach_speed", "lift_speed", "carry_speed", "descend_speed",
                      "search_speed", "insert_speed", "press_force", "settle_frames", "reaction_frames",
-                     "pause_frames", "hold_frames", "tremor_amp", "tremor_hz", "start_wait_frames"):
+                     "pause_frames", "hold_frames", "tremor_amp", "tremor_hz", "start_wait_frames", "grasp_offset"):
             lo, hi = getattr(self, name)
             if not 0 <= lo <= hi:
                 raise ValueError(f"{name} must be an ordered non-negative range, got {(lo, hi)}")
@@ -170,6 +177,8 @@ class InsertionDemonstrator:
         self.rng = rng = np.random.default_rng([int(seed), 0xE1])
         self.scene = SceneEstimate.from_privileged(priv, rng, c.hole_error, c.grasp_error, c.yaw_error_std)
         self._draw_style(rng)
+        if c.grasp_offset[1] > 0:  # drawn after every other draw, so that those stay as they were
+            self.scene = self.scene.grasped_off_centre(float(rng.uniform(*c.grasp_offset) * rng.choice([-1.0, 1.0])))
         pose = np.asarray(obs["observation.state.ee_pose"], dtype=np.float64)
         self.target = pose[:3].copy()  # the hand's intended position, tremor excluded
         self.R = geo.rot6d_to_mat(pose[3:9])

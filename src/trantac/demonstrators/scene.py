@@ -15,6 +15,7 @@ Keys read from `info["privileged"]` (the Experiment 1 world's API): `hole_pos`,
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,6 +83,14 @@ class SceneEstimate:
             hole_error=e_hole,
             symmetric=str(priv.get("task", "")) != "fmb_circle_square",
         )
+
+    def grasped_off_centre(self, offset: float) -> "SceneEstimate":
+        """The same belief with the grasp moved `offset` m along the grasp frame's x (the
+        pads' face, which the closing fingers do not centre), the object's bottom seen from
+        that grasp accordingly."""
+        shift = self.grasp_R[:, 0] * offset
+        return dataclasses.replace(self, grasp_pos=self.grasp_pos + shift,
+                                   object_in_grasp=self.object_in_grasp - self.grasp_R.T @ shift)
 
     def carry_rotation(self, R_grasped: np.ndarray) -> np.ndarray:
         """TCP orientation that turns the grasped object from its heading on the table to
