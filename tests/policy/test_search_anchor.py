@@ -138,3 +138,18 @@ def test_the_experiment_1_demo_gives_each_task_its_anchor():
     assert policy_config("trantac", anchored, "key").search_anchor == search_anchor(get_task("key"))
     with pytest.raises(ValueError, match="task"):
         policy_config("vision", anchored)
+
+
+def test_the_trainer_refuses_samples_built_without_the_anchor(tmp_path):
+    from trantac.training import TrainConfig, Trainer
+
+    path = tmp_path / "s.zarr"
+    with EpisodeStore(path, fsync=False) as st:
+        write_synthetic(st, 0, SynthConfig(duration_s=0.5, image_hw=None))
+    cfg = tiny_config("proprio", ee_frame=False, search_anchor=SPEC)
+    plain = WindowDataset(path, obs_horizon=cfg.obs_horizon, action_horizon=cfg.action_horizon, images=False)
+    with pytest.raises(ValueError, match="search_anchor"):
+        Trainer(cfg, TrainConfig(steps=1, progress=False, symmetry="off"), plain, tmp_path / "out")
+    with pytest.raises(ValueError, match="search anchor"):  # a world-frame offset is not mirrored
+        Trainer(cfg, TrainConfig(steps=1, progress=False, symmetry="all"),
+                WindowDataset.for_policy(path, cfg, images=False), tmp_path / "out2")

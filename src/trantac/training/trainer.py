@@ -79,19 +79,16 @@ class Trainer:
                 *((ANCHOR_KEY,) if policy_config.search_anchor is not None else ()))
         if train_config.symmetry != "off" and not mirrorable(policy_config):
             raise ValueError(f"symmetry augmentation mirrors IMU, pose and actions only; the "
-                             f"{policy_config.variant!r} variant reads the camera or the wrench")
+                             f"{policy_config.variant!r} policy reads the camera or the wrench, or a "
+                             f"world-frame search anchor")
         if getattr(dataset, "imu_tare", policy_config.imu_tare) != policy_config.imu_tare:
             raise ValueError(f"the dataset zeroes the IMU over {dataset.imu_tare} samples, the policy config "
                              f"over {policy_config.imu_tare}: build it with WindowDataset.for_policy(path, config)")
-        if getattr(dataset, "imu_motion_removal", policy_config.imu_motion_removal) != policy_config.imu_motion_removal:
-            raise ValueError(f"the dataset's imu_motion_removal is {dataset.imu_motion_removal}, the policy config's "
-                             f"{policy_config.imu_motion_removal}: build it with WindowDataset.for_policy(path, config)")
-        if getattr(dataset, "imu_from_anchor", policy_config.imu_from_anchor) != policy_config.imu_from_anchor:
-            raise ValueError(f"the dataset's imu_from_anchor is {dataset.imu_from_anchor}, the policy config's "
-                             f"{policy_config.imu_from_anchor}: build it with WindowDataset.for_policy(path, config)")
-        if getattr(dataset, "search_anchor", policy_config.search_anchor) != policy_config.search_anchor:
-            raise ValueError(f"the dataset's search_anchor is {dataset.search_anchor}, the policy config's "
-                             f"{policy_config.search_anchor}: build it with WindowDataset.for_policy(path, config)")
+        for name in ("imu_motion_removal", "imu_from_anchor", "search_anchor"):  # what the samples are built with
+            want = getattr(policy_config, name)
+            if getattr(dataset, name, want) != want:
+                raise ValueError(f"the dataset's {name} is {getattr(dataset, name)}, the policy config's {want}: "
+                                 f"build it with WindowDataset.for_policy(path, config)")
         if train_config.imu_tilt_mix > 0 and not (policy_config.uses_imu and policy_config.imu_tare > 0):
             raise ValueError("imu_tilt_mix mixes the tared IMU's turns: it needs an IMU variant with imu_tare > 0")
         self.cache = TensorCache(dataset, keys, progress=train_config.progress and self.is_main)
