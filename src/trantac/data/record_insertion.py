@@ -54,7 +54,8 @@ class InsertionCollectConfig:
 
         PerturbConfig(std=self.perturb_mm * 1e-3)  # its bounds are the disturbance's own
         if not 0 <= self.grasp_offset_mm <= 4.0:
-            raise ValueError(f"grasp_offset_mm must be in [0, 4] (the pads are 11 mm wide), got {self.grasp_offset_mm}")
+            raise ValueError(f"grasp_offset_mm must be in [0, 4] (the pads are 11 mm wide), "
+                             f"got {self.grasp_offset_mm}")
         if not 0 < self.clearance < 0.01:
             raise ValueError(f"clearance must be in (0, 10 mm) per side, got {self.clearance}")
 

@@ -26,7 +26,7 @@ import numpy as np
 from trantac.data import layout as L
 from trantac.data.reader import Episode, EpisodeReader
 from trantac.geometry import pose_to_vec9
-from trantac.sensing.anchor import anchor_features
+from trantac.sensing.anchor import anchor_features, check_spec
 from trantac.sensing.motion import frames_per_window, pose_accelerations, remove_hand_motion
 from trantac.sensing.timing import IMU_WINDOW
 
@@ -182,7 +182,7 @@ class WindowDataset:
             raise ValueError("imu_tare must be >= 0")
         self.imu_tare = int(imu_tare)
         self.imu_motion_removal = bool(imu_motion_removal)
-        self.search_anchor = None if search_anchor is None else tuple(float(v) for v in search_anchor)
+        self.search_anchor = None if search_anchor is None else check_spec(search_anchor)
         if imu_from_anchor and search_anchor is None:
             raise ValueError("imu_from_anchor needs a search_anchor")
         self.imu_from_anchor = bool(imu_from_anchor)

@@ -178,7 +178,8 @@ class InsertionDemonstrator:
         self.scene = SceneEstimate.from_privileged(priv, rng, c.hole_error, c.grasp_error, c.yaw_error_std)
         self._draw_style(rng)
         if c.grasp_offset[1] > 0:  # drawn after every other draw, so that those stay as they were
-            self.scene = self.scene.grasped_off_centre(float(rng.uniform(*c.grasp_offset) * rng.choice([-1.0, 1.0])))
+            offset = float(rng.uniform(*c.grasp_offset) * rng.choice([-1.0, 1.0]))
+            self.scene = self.scene.grasped_off_centre(offset)
         pose = np.asarray(obs["observation.state.ee_pose"], dtype=np.float64)
         self.target = pose[:3].copy()  # the hand's intended position, tremor excluded
         self.R = geo.rot6d_to_mat(pose[3:9])

@@ -308,9 +308,9 @@ class PolicyConfig:
         if self.absolute_xy and self.ee_frame:
             raise ValueError("absolute_xy is the latest step's world x, y: it needs ee_frame=False")
         if self.search_anchor is not None:
-            if len(self.search_anchor) != 4 or not float(self.search_anchor[3]) > 0:
-                raise ValueError(f"search_anchor is (x, y, z, radius) with radius > 0, got {self.search_anchor}")
-            self.search_anchor = tuple(float(v) for v in self.search_anchor)
+            from trantac.sensing.anchor import check_spec
+
+            self.search_anchor = check_spec(self.search_anchor)
         if self.imu_from_anchor and (self.search_anchor is None or not self.uses_imu):
             raise ValueError("imu_from_anchor zeroes the tips until the search anchor is set: it needs an IMU "
                              "variant with search_anchor")

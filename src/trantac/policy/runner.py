@@ -104,16 +104,18 @@ class PolicyRunner:
             # a window of exact zeros is the no-touch control's (a real chip reads gravity):
             # it stays zero, without the hand's motion taken off it
             remove = key in IMU_KEYS and bool(self._poses) and bool(x.any())
+            # PolicyConfig.imu_from_anchor: the tips read nothing before the hand is over the fixture
+            silent = key in IMU_KEYS and self.config.imu_from_anchor and self._anchor.anchor_xy is None
             if key in IMU_KEYS and self.config.imu_tare:
-                if key not in self._tare:  # the robot stands still before the first call
+                if key not in self._tare:  # the robot stands still before the first call (silent or not)
                     self._tare[key] = x[-self.config.imu_tare:].mean(dim=0)
                 x = x - self._tare[key]
-            if remove:
+            if silent:
+                x = torch.zeros_like(x)
+            elif remove:
                 tip = "left" if key == IMU_KEYS[0] else "right"
                 x = torch.as_tensor(remove_hand_motion(x.cpu().numpy(), np.stack(self._hand_acc), tip),
                                     device=self.device)
-            if key in IMU_KEYS and self.config.imu_from_anchor and self._anchor.anchor_xy is None:
-                x = torch.zeros_like(x)  # the tips read nothing before the hand is over the fixture
             q = self._queues[key]
             if not q:
                 q.extend([x] * self.config.obs_horizon)

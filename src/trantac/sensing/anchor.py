@@ -25,7 +25,8 @@ ANCHOR_SCALE = 1e-3  # m per unit of the feature: offsets of a few mm come out o
 FEATURE_DIM = 3  # dx, dy, set
 
 
-def _check_spec(spec) -> tuple[float, float, float, float]:
+def check_spec(spec) -> tuple[float, float, float, float]:
+    """A search anchor spec as a tuple of floats; ValueError where it is not one."""
     if spec is None or len(spec) != 4 or not float(spec[3]) > 0:
         raise ValueError(f"a search anchor is (x, y, z, radius) with radius > 0, got {spec}")
     return tuple(float(v) for v in spec)
@@ -33,7 +34,7 @@ def _check_spec(spec) -> tuple[float, float, float, float]:
 
 def over_fixture(pos: np.ndarray, spec) -> np.ndarray:
     """(..., 3) TCP positions -> (...) bool: below the anchor height, within its radius."""
-    x, y, z, r = _check_spec(spec)
+    x, y, z, r = check_spec(spec)
     pos = np.asarray(pos, dtype=np.float64)
     return (pos[..., 2] < z) & (np.hypot(pos[..., 0] - x, pos[..., 1] - y) <= r)
 
@@ -52,20 +53,15 @@ def anchor_features(pos: np.ndarray, spec) -> np.ndarray:
     pos = np.asarray(pos, dtype=np.float64)
     if pos.ndim != 2 or pos.shape[1] != 3:
         raise ValueError(f"need (T, 3) positions, got {pos.shape}")
-    out = np.zeros((len(pos), FEATURE_DIM), np.float32)
-    hits = np.flatnonzero(over_fixture(pos, spec))
-    if len(hits):
-        k = int(hits[0])
-        out[k:, :2] = (pos[k:, :2] - pos[k, :2]) / ANCHOR_SCALE
-        out[k:, 2] = 1.0
-    return out
+    tracker = AnchorTracker(spec)  # the runner's rule, frame by frame: one definition of the feature
+    return np.stack([tracker.update(p) for p in pos]) if len(pos) else np.zeros((0, FEATURE_DIM), np.float32)
 
 
 class AnchorTracker:
     """The run-time twin of anchor_features: feed one TCP position per frame."""
 
     def __init__(self, spec):
-        self.spec = _check_spec(spec)
+        self.spec = check_spec(spec)
         self.anchor_xy: np.ndarray | None = None
 
     def reset(self) -> None:
@@ -79,4 +75,5 @@ class AnchorTracker:
         return anchor_feature(pos[:2], self.anchor_xy)
 
 
-__all__ = ["ANCHOR_SCALE", "AnchorTracker", "FEATURE_DIM", "anchor_feature", "anchor_features", "over_fixture"]
+__all__ = ["ANCHOR_SCALE", "AnchorTracker", "FEATURE_DIM", "anchor_feature", "anchor_features", "check_spec",
+           "over_fixture"]

@@ -79,5 +79,5 @@ def frames_per_window(window: int) -> int:
     return int(-(-window // IMU_WINDOW))
 
 
-__all__ = ["FRAME_DT", "hand_accelerations", "pose_accelerations", "in_chip_axes", "frame_of_samples", "remove_hand_motion",
-           "frames_per_window"]
+__all__ = ["FRAME_DT", "hand_accelerations", "pose_accelerations", "in_chip_axes", "frame_of_samples",
+           "remove_hand_motion", "frames_per_window"]

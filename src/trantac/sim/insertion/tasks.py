@@ -100,4 +100,3 @@ def search_anchor(task: TaskSpec, above: float = 1.5e-3, radius: float = 15e-3) 
     if not 0 < radius < 0.8 * float(np.hypot(*task.object_offset)):
         raise ValueError(f"radius must be positive and well inside the object's start offset, got {radius}")
     return (0.0, 0.0, float(task.grip_height + above), float(radius))
-
