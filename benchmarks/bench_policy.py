@@ -7,7 +7,9 @@ For each preset and variant: parameter count; training samples per second (forwa
 backward, AdamW step on a synthetic batch of the contract shapes); and the latency of one
 action chunk (batch 1, the last two observations) with
 DDPM-100, DDIM-16 and DDIM-8, and a consistency student's (trantac.training.distill) 1, 2
-and 4 steps, all through the runner's default compiled path (ONNX Runtime on the CPU).
+and 4 steps, all through the runner's default compiled path (ONNX Runtime on the CPU);
+"MLP student" is a student with the small head in place of the U-Net
+(trantac.policy.mlp_head), the teacher's encoders otherwise.
 Then the student's 1 step more ways: "new frame" encodes only the newest of the two
 frames, as PolicyRunner does when the policy is asked every frame (24 Hz: the older
 frame's features are kept from the call before); "TorchScript", the same network traced
@@ -34,17 +36,22 @@ from trantac.policy.config import VARIANTS, make_config
 if TYPE_CHECKING:  # the model (and diffusers) load in bench(), so that --help stays quick
     from trantac.policy import DiffusionPolicy
 
-# (column key, header, sampler, steps, precision, backend, only the newest frame encoded)
-COLUMNS = (("ddpm100", "DDPM-100", "ddpm", 100, "float32", "auto", False),
-           ("ddim16", "DDIM-16", "ddim", 16, "float32", "auto", False),
-           ("ddim8", "DDIM-8", "ddim", 8, "float32", "auto", False),
-           *((f"consistency{k}", f"student {k}", "consistency", k, "float32", "auto", False) for k in (1, 2, 4)),
-           ("consistency1_new_frame", "student 1, new frame", "consistency", 1, "float32", "auto", True),
-           ("consistency1_torch", "student 1, TorchScript", "consistency", 1, "float32", "torch", False),
+# (column key, header, sampler, steps, precision, backend, only the newest frame encoded,
+# the student's head: "unet" or "mlp", trantac.policy.mlp_head)
+COLUMNS = (("ddpm100", "DDPM-100", "ddpm", 100, "float32", "auto", False, "unet"),
+           ("ddim16", "DDIM-16", "ddim", 16, "float32", "auto", False, "unet"),
+           ("ddim8", "DDIM-8", "ddim", 8, "float32", "auto", False, "unet"),
+           *((f"consistency{k}", f"student {k}", "consistency", k, "float32", "auto", False, "unet")
+             for k in (1, 2, 4)),
+           ("consistency1_new_frame", "student 1, new frame", "consistency", 1, "float32", "auto", True, "unet"),
+           ("consistency1_torch", "student 1, TorchScript", "consistency", 1, "float32", "torch", False, "unet"),
            ("consistency1_torch_new_frame", "student 1, TorchScript, new frame", "consistency", 1, "float32",
-            "torch", True),
-           ("consistency1_bf16", "student 1, bf16", "consistency", 1, "bfloat16", "torch", False),
-           ("consistency1_bf16_new_frame", "student 1, bf16, new frame", "consistency", 1, "bfloat16", "torch", True))
+            "torch", True, "unet"),
+           ("consistency1_bf16", "student 1, bf16", "consistency", 1, "bfloat16", "torch", False, "unet"),
+           ("consistency1_bf16_new_frame", "student 1, bf16, new frame", "consistency", 1, "bfloat16", "torch", True,
+            "unet"),
+           *((f"mlp{k}", f"MLP student {k}", "consistency", k, "float32", "auto", False, "mlp") for k in (1, 2)),
+           ("mlp2_new_frame", "MLP student 2, new frame", "consistency", 2, "float32", "auto", True, "mlp"))
 
 
 def reference_ms(n: int = 200) -> float:
@@ -130,9 +137,13 @@ def bench(preset: str, variant: str, args, **overrides) -> dict:
     row["train_samples_s"] = round(train_rate(pol, row["train_batch"], 2 if small else args.train_steps), 1)
     student = DiffusionPolicy(student_config(cfg), load_pretrained=False)
     student.load_state_dict(pol.state_dict())
+    mlp = DiffusionPolicy(student_config(cfg, head="mlp"), load_pretrained=False)  # the teacher's encoders, a fresh head
+    mlp.load_state_dict({**mlp.state_dict(), **{k: v for k, v in pol.state_dict().items() if not k.startswith("unet.")}})
+    row["mlp_head_parameters"] = count_parameters(mlp.unet)
+    row["unet_parameters"] = count_parameters(pol.unet)
     compiled = {}
-    for key, _, sampler, steps, precision, backend, new_frame in COLUMNS:
-        net = student if sampler == "consistency" else pol
+    for key, _, sampler, steps, precision, backend, new_frame, head in COLUMNS:
+        net = (mlp if head == "mlp" else student) if sampler == "consistency" else pol
         if compiled.get(id(net)) != (precision, backend):
             net.enable_fast_inference(1, precision, backend)
             compiled[id(net)] = (precision, backend)
@@ -166,6 +177,9 @@ def main() -> None:
     ref1 = reference_ms()
     print(f"\nthreads {args.threads}; reference 256x256 matmul {ref0:.3f} ms before, {ref1:.3f} ms after")
     print("\nlatency: median wall ms / median CPU ms per chunk (batch 1, To = 2)")
+    print("\nparameters of the U-Net / of the MLP head: " +
+          ", ".join(f"{r['preset']} {r['variant']} {r['unet_parameters'] / 1e6:.2f} M / "
+                    f"{r['mlp_head_parameters'] / 1e6:.2f} M" for r in rows))
     print("\n| preset | variant | patch | params | train samples/s (batch) | " +
           " | ".join(c[1] for c in COLUMNS) + " |")
     print("| --- | --- | --- | ---: | ---: | " + " | ".join("---:" for _ in COLUMNS) + " |")

@@ -83,6 +83,7 @@ CASES = [
     ("sim episode --task peg --out episode.png", "peg"),
     ("train --dataset missing.zarr --out run", "missing.zarr"),
     ("train --dataset {store} --episodes 7 --out run", "not committed"),
+    ("train --dataset {store} --student-head mlp --out run", "--distill"),
     ("eval exp2 --policy missing_policy --out exp2", "not a policy directory"),
     ("eval exp2 --policy {pickled} --out exp2", "pickle"),
     ("eval exp2 --policy {garbled} --out exp2", "cannot load the policy"),

@@ -13,8 +13,9 @@ from trantac.training.distill import DistillObjective  # noqa: E402
 STEPS = 16
 
 
-def distill_trainer(teacher: str, out: str, steps: int = STEPS, checkpoint_every: int = 1) -> Trainer:
-    objective = DistillObjective(teacher)
+def distill_trainer(teacher: str, out: str, steps: int = STEPS, checkpoint_every: int = 1,
+                    head: str = "unet") -> Trainer:
+    objective = DistillObjective(teacher, head=head)
     return Trainer(objective.config, tiny_train(steps=steps, checkpoint_every=checkpoint_every, ema_max_decay=0.95),
                    tiny_data(32), out, objective=objective)
 

@@ -3,10 +3,14 @@
     trantac train --dataset demos.zarr --policy tactile --preset cpu --out runs/tactile
     torchrun --nproc_per_node 2 -m trantac.cli.main train --dataset ... --out ...
     trantac train --distill runs/tactile --dataset demos.zarr --out runs/tactile_student
+    trantac train --distill runs/tactile --student-head mlp --dataset demos.zarr --out runs/tactile_mlp
 
 --distill trains a consistency student of a trained policy (trantac.training.distill):
 the teacher's network, weights, normaliser and settings; it samples in 1..N steps
 (`--inference-steps` of `trantac eval`; its default is recorded in its config.json).
+--student-head mlp gives it a small MLP in place of the U-Net (trantac.policy.mlp_head),
+learnt along the teacher's trajectories with the teacher's encoders frozen: the fastest
+chunk on a CPU.
 
 Re-running the same command after a crash resumes from the last checkpoint in --out.
 """
@@ -58,6 +62,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--distill", metavar="TEACHER_DIR",
                    help="distil a consistency student from this trained policy directory (--policy, --preset "
                         "and the network options come from the teacher)")
+    p.add_argument("--student-head", choices=("unet", "mlp"), default="unet",
+                   help="with --distill: the student's denoiser, the teacher's U-Net (consistency "
+                        "distillation) or a small MLP (trajectory distillation; default unet)")
     p.add_argument("--solver-steps", type=int, help="with --distill: the teacher's DDIM-N grid to distil along "
                                                     "(default 10)")
     p.add_argument("--device", default="cpu", help="cpu or cuda")
@@ -76,6 +83,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.no_resume and (Path(args.out) / "checkpoints" / "latest").exists():
         print(f"error: {args.out} already holds a run; drop --no-resume to continue it", file=sys.stderr)
+        return 2
+    if args.student_head != "unet" and not args.distill:
+        print("error: --student-head is the head of a distilled student; give --distill TEACHER_DIR", file=sys.stderr)
         return 2
     if args.distill:
         return _run_distill(args)
@@ -178,7 +188,8 @@ def _run_distill(args: argparse.Namespace) -> int:
 
     try:
         solver = {} if args.solver_steps is None else {"solver_steps": args.solver_steps}
-        objective = DistillObjective(args.distill, device=local_device(args.device), **solver)
+        objective = DistillObjective(args.distill, device=local_device(args.device), head=args.student_head,
+                                     **solver)
         cfg = objective.config
         episodes = [int(e) for e in args.episodes.split(",")] if args.episodes else None
         ds = WindowDataset.for_policy(args.dataset, cfg, episodes=episodes, images=cfg.uses_vision)

@@ -43,6 +43,7 @@ VARIANTS = {
 }
 PRESETS = ("paper", "cpu")
 SAMPLERS = ("ddpm", "ddim", "consistency")
+DENOISERS = ("unet", "mlp")
 
 
 @dataclass
@@ -249,6 +250,12 @@ class PolicyConfig:
     # DDIM-N trajectories it was distilled along; it samples with the "consistency"
     # sampler in 1..N steps (trantac.policy.consistency). 0: a diffusion policy.
     distill_solver_steps: int = 0
+    # The network that predicts the chunk: "unet" (the diffusion policy's) or, for a
+    # student only, "mlp" (trantac.policy.mlp_head: a few wide layers, so that a one- or
+    # two-step chunk costs a few dozen operations instead of the U-Net's hundreds).
+    denoiser: str = "unet"
+    mlp_width: int = 512
+    mlp_layers: int = 3
 
     def __post_init__(self) -> None:
         self.image_shape = tuple(int(v) for v in self.image_shape)
@@ -298,6 +305,13 @@ class PolicyConfig:
         if self.is_student and self.num_inference_steps > self.distill_solver_steps:
             raise ValueError(f"a student distilled over {self.distill_solver_steps} solver steps samples in at most "
                              f"that many, got num_inference_steps={self.num_inference_steps}")
+        if self.denoiser not in DENOISERS:
+            raise ValueError(f"denoiser must be one of {DENOISERS}, got {self.denoiser!r}")
+        if self.denoiser == "mlp" and not self.is_student:
+            raise ValueError("the mlp denoiser is a distilled student's head (trantac train --distill TEACHER "
+                             "--student-head mlp); a diffusion policy trains the U-Net")
+        if self.mlp_width < 1 or self.mlp_layers < 1:
+            raise ValueError(f"mlp_width and mlp_layers must be >= 1, got {self.mlp_width}, {self.mlp_layers}")
         if self.touch_aux_weight < 0 or self.touch_aux_threshold <= 0:
             raise ValueError("touch_aux_weight must be >= 0 and touch_aux_threshold > 0")
         if self.waypoint_aux_weight < 0 or self.waypoint_aux_scale <= 0:
@@ -402,7 +416,7 @@ PAPER_CHANGES: dict[str, Any] = dict(
     imu_window=IMU_WINDOW, imu_layers=4, imu_ff=256, imu_patch=1,
     vision_backbone="resnet18", vision_dim=512, force_dim=512,
     fusion_dim=512, fusion_layers=2, fusion_heads=8, obs_feature_dim=512, dropout=0.1,
-    down_dims=(256, 512, 1024), step_embed_dim=128, num_inference_steps=16,
+    down_dims=(256, 512, 1024), step_embed_dim=128, num_inference_steps=16, mlp_width=1024, mlp_layers=4,
 )
 _PRESET_CHANGES = {"cpu": {}, "paper": PAPER_CHANGES}
 

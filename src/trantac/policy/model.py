@@ -28,6 +28,7 @@ from trantac.policy.config import (ACTION_KEY, ANCHOR_KEY, GRIPPER_KEY, IMAGE_KE
                                    WRENCH_KEY, PolicyConfig)
 from trantac.policy.encoders import FusionTransformer, ForceEncoder, IMUEncoder
 from trantac.policy.normalize import Normalizer
+from trantac.policy.mlp_head import MLPDenoiser
 from trantac.policy.unet import ConditionalUnet1D
 from trantac.policy.vision import VisionEncoder
 from trantac.sensing.anchor import FEATURE_DIM as ANCHOR_DIM
@@ -91,13 +92,18 @@ class DiffusionPolicy(nn.Module):
             self.touch_head = nn.Sequential(nn.Linear(n_in, 128), nn.Mish(), nn.Linear(128, len(TOUCH_CLASSES)))
         if cfg.has_waypoint_head:  # see PolicyConfig.waypoint_aux_weight
             self.waypoint_head = nn.Sequential(nn.Linear(cfg.vision_dim, 128), nn.Mish(), nn.Linear(128, 3))
-        self.unet = ConditionalUnet1D(cfg.action_dim, self.global_cond_dim, cfg.down_dims,
-                                      cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim)
         sched = dict(num_train_timesteps=cfg.num_train_timesteps, beta_schedule=cfg.beta_schedule,
                      clip_sample=cfg.clip_sample, prediction_type="epsilon")
         self.noise_scheduler = DDPMScheduler(**sched)
         self.samplers = {"ddpm": DDPMScheduler(**sched),
                          "ddim": DDIMScheduler(**sched, set_alpha_to_one=True, steps_offset=0)}
+        # `unet` is the denoiser's name whichever it is: the samplers call it alike
+        if cfg.denoiser == "mlp":
+            self.unet = MLPDenoiser(cfg.action_horizon, cfg.action_dim, self.global_cond_dim, cfg.mlp_width,
+                                    cfg.mlp_layers, cfg.step_embed_dim, self.samplers["ddim"].alphas_cumprod)
+        else:
+            self.unet = ConditionalUnet1D(cfg.action_dim, self.global_cond_dim, cfg.down_dims,
+                                          cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim)
         # Compiled forms per batch size (see enable_fast_inference), kept in a plain dict
         # so that they are neither submodules nor in the state dict.
         self._fast: dict[int, dict] = {}

@@ -8,7 +8,9 @@ from torch import nn
 
 class EMA:
     """Shadow copy of a module's state dict. Floating-point parameters are averaged;
-    buffers (normaliser statistics) are copied, since averaging them means nothing.
+    buffers (normaliser statistics) are copied, since averaging them means nothing, and so
+    are frozen parameters (a distilled student's teacher-given encoders), which averaging
+    would only move by rounding.
 
     The decay warms up as 1 - (1 + step)^-power (Chi et al.'s schedule), so early,
     far-from-converged weights are forgotten quickly.
@@ -16,7 +18,6 @@ class EMA:
 
     def __init__(self, module: nn.Module, power: float = 0.75, max_decay: float = 0.9999) -> None:
         self.power, self.max_decay = power, max_decay
-        self.param_names = {n for n, _ in module.named_parameters()}
         self.state = {k: v.detach().clone() for k, v in module.state_dict().items()}
 
     def decay(self, step: int) -> float:
@@ -25,8 +26,9 @@ class EMA:
     @torch.no_grad()
     def update(self, module: nn.Module, step: int) -> None:
         d = self.decay(step)
+        trainable = {n for n, p in module.named_parameters() if p.requires_grad}
         for k, v in module.state_dict().items():
-            if k in self.param_names and v.is_floating_point():
+            if k in trainable and v.is_floating_point():
                 self.state[k].mul_(d).add_(v.detach(), alpha=1.0 - d)
             else:
                 self.state[k].copy_(v)

@@ -102,7 +102,7 @@ class Trainer:
         if objective is None:
             self._fit_normalizer(dataset)
         else:  # the teacher's weights and normaliser, never re-derived from the data
-            self.policy.load_state_dict(objective.initial_state())
+            self.policy.load_state_dict(objective.initial_state(self.policy))
         self.opt = torch.optim.AdamW(self.policy.parameters(), lr=train_config.lr,
                                      betas=train_config.betas, weight_decay=train_config.weight_decay)
         self.ema = EMA(self.policy, train_config.ema_power, train_config.ema_max_decay)
