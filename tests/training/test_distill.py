@@ -124,7 +124,8 @@ def test_killed_distillation_resumes_exactly(teacher, tmp_path):
 
 
 @pytest.mark.slow  # two torchrun processes: a minute on two shared cores
-def test_two_processes_distil_as_one(teacher, tmp_path):
+@pytest.mark.parametrize("head", ["unet", "mlp"])
+def test_two_processes_distil_as_one(teacher, tmp_path, head):
     """DDP (two gloo CPU processes) computes the one-process distillation: the losses and
     the student's weights agree to reduction-order rounding (as tests/training/test_ddp.py)."""
     from safetensors.torch import load_file
@@ -132,9 +133,9 @@ def test_two_processes_distil_as_one(teacher, tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     env.pop("WORLD_SIZE", None)
     worker = str(HERE / "distill_ddp_worker.py")
-    for cmd in ([sys.executable, worker, str(teacher), str(tmp_path / "one")],
+    for cmd in ([sys.executable, worker, str(teacher), str(tmp_path / "one"), head],
                 [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2", worker,
-                 str(teacher), str(tmp_path / "two")]):
+                 str(teacher), str(tmp_path / "two"), head]):
         res = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=180)
         assert res.returncode == 0, res.stdout + res.stderr
     la, lb = (json.loads((tmp_path / d / "train_log.json").read_text()) for d in ("one", "two"))
