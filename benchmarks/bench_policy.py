@@ -124,7 +124,7 @@ def latency_ms(pol: DiffusionPolicy, sampler: str, steps: int, reps: int,
 
 def bench(preset: str, variant: str, args, **overrides) -> dict:
     from trantac.policy import DiffusionPolicy, count_parameters
-    from trantac.training.distill import student_config
+    from trantac.training.distill import student_config, student_state
     from trantac.training.synthetic_windows import SyntheticWindowDataset
 
     torch.manual_seed(0)
@@ -136,9 +136,9 @@ def bench(preset: str, variant: str, args, **overrides) -> dict:
     row["train_batch"] = 8 if small else 64
     row["train_samples_s"] = round(train_rate(pol, row["train_batch"], 2 if small else args.train_steps), 1)
     student = DiffusionPolicy(student_config(cfg), load_pretrained=False)
-    student.load_state_dict(pol.state_dict())
+    student.load_state_dict(student_state(pol.state_dict(), student))
     mlp = DiffusionPolicy(student_config(cfg, head="mlp"), load_pretrained=False)  # the teacher's encoders, a fresh head
-    mlp.load_state_dict({**mlp.state_dict(), **{k: v for k, v in pol.state_dict().items() if not k.startswith("unet.")}})
+    mlp.load_state_dict(student_state(pol.state_dict(), mlp))
     row["mlp_head_parameters"] = count_parameters(mlp.unet)
     row["unet_parameters"] = count_parameters(pol.unet)
     compiled = {}

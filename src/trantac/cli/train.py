@@ -21,7 +21,7 @@ import argparse
 import sys
 
 from trantac.errors import UserError, message_of
-from trantac.policy.config import PRESETS, VARIANTS
+from trantac.policy.config import DENOISERS, PRESETS, VARIANTS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -62,7 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--distill", metavar="TEACHER_DIR",
                    help="distil a consistency student from this trained policy directory (--policy, --preset "
                         "and the network options come from the teacher)")
-    p.add_argument("--student-head", choices=("unet", "mlp"), default="unet",
+    p.add_argument("--student-head", choices=DENOISERS, default="unet",
                    help="with --distill: the student's denoiser, the teacher's U-Net (consistency "
                         "distillation) or a small MLP (trajectory distillation; default unet)")
     p.add_argument("--solver-steps", type=int, help="with --distill: the teacher's DDIM-N grid to distil along "

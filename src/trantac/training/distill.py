@@ -44,7 +44,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from trantac.policy.config import ACTION_KEY, POSE_KEY, PolicyConfig
+from trantac.policy.config import ACTION_KEY, DENOISERS, POSE_KEY, PolicyConfig
 from trantac.policy.consistency import clean_from_eps, ddim_step, solver_timesteps
 from trantac.policy.model import DiffusionPolicy
 from trantac.policy.policy_dir import load_pretrained
@@ -67,7 +67,6 @@ DISTILL_LR = {"cpu": 1e-4, "paper": 3e-5}
 # of the cpu preset, so a sixth of the preset's steps again fits in a third of its time.
 MLP_DISTILL_STEPS = {"cpu": 1000, "paper": 8000}
 MLP_DISTILL_LR = {"cpu": 1e-3, "paper": 3e-4}
-STUDENT_HEADS = ("unet", "mlp")
 
 
 def student_config(teacher: PolicyConfig, solver_steps: int = DEFAULT_SOLVER_STEPS,
@@ -76,8 +75,8 @@ def student_config(teacher: PolicyConfig, solver_steps: int = DEFAULT_SOLVER_STE
     the teacher's U-Net ("unet") or the small MLP head ("mlp") as its denoiser."""
     if teacher.is_student:
         raise ValueError("the teacher is itself a distilled student; distil from a diffusion policy")
-    if head not in STUDENT_HEADS:
-        raise ValueError(f"the student's head must be one of {STUDENT_HEADS}, got {head!r}")
+    if head not in DENOISERS:
+        raise ValueError(f"the student's head must be one of {DENOISERS}, got {head!r}")
     return teacher.replace(sampler="consistency", distill_solver_steps=solver_steps,
                            num_inference_steps=min(inference_steps, solver_steps), denoiser=head)
 
@@ -148,6 +147,15 @@ class ConsistencyDistillation(nn.Module):
         return loss
 
 
+def student_state(teacher_state: dict[str, torch.Tensor], fresh: DiffusionPolicy) -> dict[str, torch.Tensor]:
+    """A student's first weights: its teacher's, and where the student's head is not the
+    teacher's U-Net, the freshly initialised `fresh` student's head."""
+    if fresh.config.denoiser == "unet":
+        return teacher_state
+    head = {k: v for k, v in fresh.state_dict().items() if k.startswith("unet.")}
+    return {**{k: v for k, v in teacher_state.items() if not k.startswith("unet.")}, **head}
+
+
 class TrajectoryDistillation(nn.Module):
     """The MLP head's loss: the pseudo-Huber distance from the head's clean chunk at each
     point of the teacher's DDIM-N trajectory to where that trajectory ends.
@@ -207,13 +215,7 @@ class DistillObjective:
         self._sha = hashlib.sha256((self.teacher_dir / WEIGHTS_NAME).read_bytes()).hexdigest()
 
     def initial_state(self, fresh: DiffusionPolicy) -> dict[str, torch.Tensor]:
-        """The student's first weights: the teacher's, and where the student's head is not
-        the teacher's U-Net, the freshly initialised `fresh` student's head."""
-        state = self.teacher.state_dict()
-        if self.config.denoiser == "unet":
-            return state
-        head = {k: v for k, v in fresh.state_dict().items() if k.startswith("unet.")}
-        return {**{k: v for k, v in state.items() if not k.startswith("unet.")}, **head}
+        return student_state(self.teacher.state_dict(), fresh)
 
     def bind(self, student: DiffusionPolicy, ema_state: dict[str, torch.Tensor]) -> tuple[nn.Module, dict]:
         """-> (the loss module, the EMA state to use from now on). The target network's
