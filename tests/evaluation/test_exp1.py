@@ -74,6 +74,23 @@ def test_cli_gripper_latch_is_on_every_row_and_names_the_run():
     assert run_name("vision", latched) == "vision_usb_latch" and "gripper latch" in row_label("vision", latched)
 
 
+def test_cli_policy_hz_reaches_every_row_and_names_the_run():
+    import argparse
+
+    from trantac.cli.eval_exp1 import build_exp1_config, register_exp1
+    from trantac.evaluation.exp1_run import row_label, run_name
+
+    parser = argparse.ArgumentParser()
+    register_exp1(parser.add_subparsers())
+    args = ["exp1", "--task", "usb", "--policy", "p"]
+    plain, every_frame = (build_exp1_config(parser.parse_args(a)) for a in (args, [*args, "--policy-hz", "24"]))
+    assert plain.loop.policy_hz == 12.0 and plain.loop.policy_every == 2
+    assert every_frame.loop_for(True, True).policy_hz == 24.0 and every_frame.loop.policy_every == 1
+    assert run_name("trantac", every_frame) == "trantac_usb_24hz" and "24 Hz" in row_label("trantac", every_frame)
+    with pytest.raises(ValueError, match="whole number"):
+        build_exp1_config(parser.parse_args([*args, "--policy-hz", "10"]))
+
+
 def test_table_ii_sets_the_paper_beside_plain_and_latched_rows_only():
     from trantac.evaluation.exp1_report import format_table_ii
 

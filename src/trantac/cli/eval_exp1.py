@@ -38,6 +38,8 @@ def register_exp1(esub: argparse._SubParsersAction) -> None:
                    "(default: the env's limit, 40)")
     e.add_argument("--clearance", type=float, default=0.25, help="hole clearance per side, mm (default 0.25)")
     e.add_argument("--inference-steps", type=int, help="diffusion sampler steps (default: the policy's)")
+    e.add_argument("--policy-hz", type=float, default=12.0, help="policy calls per second: 12 (the paper's, "
+                   "every second frame; default) or 24 (every frame)")
     e.add_argument("--gripper-latch", action="store_true", help="close the gripper only after 3 policy calls "
                    "in a row ask for it, then keep it closed (runtime/gripper_latch.py; reads no sensor, so "
                    "every row may have it)")
@@ -51,7 +53,7 @@ def build_exp1_config(args):
     from trantac.evaluation.exp1_protocol import EXP1_SEED_BASE, Exp1Config, exp1_loop
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
-    loop = dataclasses.replace(exp1_loop(), latency=latency)
+    loop = dataclasses.replace(exp1_loop(), latency=latency, policy_hz=args.policy_hz)
     duration = {} if args.max_duration is None else {"max_duration_s": args.max_duration}
     cfg = Exp1Config(task=args.task, rollouts=args.rollouts,
                      seed_base=EXP1_SEED_BASE if args.seed_base is None else args.seed_base,

@@ -60,7 +60,8 @@ class Exp1Run:
 
 
 def run_name(variant: str, cfg: Exp1Config) -> str:
-    """<variant>_<task>, with _imu_zeroed, _no_aids, _latch and _ft<K> where they apply."""
+    """<variant>_<task>, with _imu_zeroed, _no_aids, _latch, _ft<K> and _<H>hz (calls per
+    second other than 12) where they apply."""
     name = f"{variant}_{cfg.task}"
     if cfg.imu_zeroed:
         name += "_imu_zeroed"
@@ -70,6 +71,8 @@ def run_name(variant: str, cfg: Exp1Config) -> str:
         name += "_latch"
     if cfg.ft_noise_scale != 1.0:
         name += f"_ft{cfg.ft_noise_scale:g}"
+    if cfg.loop.policy_hz != 12.0:
+        name += f"_{cfg.loop.policy_hz:g}hz"
     return name
 
 
@@ -77,7 +80,8 @@ def row_label(variant: str, cfg: Exp1Config) -> str:
     """The Table II row of a run: the variant, with a suffix for a control or an ablation."""
     tags = [t for t, on in (("imu_zeroed", cfg.imu_zeroed), ("no_aids", not cfg.aids),
                             ("gripper latch", cfg.loop.gripper_latch.enabled),
-                            (f"ft x{cfg.ft_noise_scale:g}", cfg.ft_noise_scale != 1.0)) if on]
+                            (f"ft x{cfg.ft_noise_scale:g}", cfg.ft_noise_scale != 1.0),
+                            (f"{cfg.loop.policy_hz:g} Hz", cfg.loop.policy_hz != 12.0)) if on]
     return variant + ("/" + ", ".join(tags) if tags else "")
 
 
