@@ -19,7 +19,8 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
     from trantac.cli.main import main
 
     out = tmp_path / "exp1"
-    assert main(["demo", "--experiment", "1", "--quick", "--quiet", "--out", str(out)]) == 0
+    # two workers: the stages as jobs on two processes; the rerun below is the in-turn path
+    assert main(["demo", "--experiment", "1", "--quick", "--quiet", "--workers", "2", "--out", str(out)]) == 0
     res = json.loads((out / "results.json").read_text())
     for v in ("trantac", "vision", "vision_force"):
         assert (out / "usb" / v / "model.safetensors").is_file()
@@ -44,6 +45,14 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
         with open(out / "eval" / f"{name}.csv") as f:
             assert len(list(csv.DictReader(f))) == 2
     assert res["complete_protocol"] is False and res["max_contact_force_n"] >= 0.0
+    assert res["config"]["workers"] == 2 and res["config"]["perturb_mm"] == 3.0  # disturbed demonstrations
+    from trantac.data.reader import EpisodeReader
+
+    demos = EpisodeReader(out / "usb" / "demos.zarr")
+    assert demos.meta(demos.indices[0])["demonstrator"]["perturb"]["std"] == pytest.approx(3e-3)
+    times = res["times_s"]
+    assert {f"usb_train_{v}_s" for v in ("trantac", "vision", "vision_force")} <= set(times)
+    assert times["usb_eval_s"] > 0 and times["total_s"] < sum(v for k, v in times.items() if k != "total_s")
     assert (out / "eval" / "exp1.png").stat().st_size > 1000
     table = capsys.readouterr().out
     assert "vision + TranTac" in table and "(65)" in table  # the paper's USB figure beside ours

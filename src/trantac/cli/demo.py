@@ -32,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--task", choices=["fmb_rect", "fmb_circle_square", "usb", "key"],
                    help="Experiment 1: only this task (default all four; quick: usb)")
     p.add_argument("--quick", action="store_true", help="reduced version (a few minutes)")
-    p.add_argument("--workers", type=int, help="parallel rollout processes (default 2; quick 1)")
+    p.add_argument("--workers", type=int, help="parallel processes (default 2; Experiment 2 quick 1): "
+                   "Experiment 2's rollouts, Experiment 1's stages (a task's trainings and evaluations)")
     p.add_argument("--controls", choices=["none", "zeroed", "all"], help="touch controls: IMU zeroed at "
                    "test time (zeroed), also a proprio policy trained without touch (all: the full "
                    "run's default; quick: zeroed), or none")
@@ -40,6 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--search-anchor", action="store_true",
                    help="Experiment 1: record every touch search walking its rings from one side and condition "
                    "the policies on the hand's offset from the first touch (PolicyConfig.search_anchor)")
+    p.add_argument("--perturb", type=float, metavar="MM", help="Experiment 1: the demonstrations' commands "
+                   "wander this much in the air (collect --perturb; default 3, 0 off)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
 
@@ -49,8 +52,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.experiment == 1:
         return run_exp1(args)
-    if args.task or args.search_anchor:
-        print("error: --task and --search-anchor are Experiment 1's (--experiment 1)")
+    if args.task or args.search_anchor or args.perturb is not None:
+        print("error: --task, --search-anchor and --perturb are Experiment 1's (--experiment 1)")
         return 2
 
     from trantac.evaluation.pipeline import full_config, quick_config, run_demo
@@ -75,7 +78,8 @@ def run_exp1(args: argparse.Namespace) -> int:
         print("error: --controls is Experiment 2's; Experiment 1 always runs its controls")
         return 2
     cfg = quick_config() if args.quick else Exp1DemoConfig()
-    changes = {k: v for k, v in (("workers", args.workers), ("train_steps", args.train_steps)) if v is not None}
+    changes = {k: v for k, v in (("workers", args.workers), ("train_steps", args.train_steps),
+                                  ("perturb_mm", args.perturb)) if v is not None}
     if args.search_anchor:
         changes["search_anchor"] = True
     if args.task:

@@ -52,6 +52,9 @@ class Exp1DemoConfig:
     # record every search walking its rings from one side (collect --search-side 1) and
     # condition on the offset from the first touch (PolicyConfig.search_anchor, the task's spec)
     search_anchor: bool = False
+    # mm: the demonstrations' commands wander this much in the air (collect --perturb, DART),
+    # so the store shows the way back from where a policy drifts to
+    perturb_mm: float = 3.0
     workers: int = 2
     seed: int = 0
 
@@ -60,6 +63,9 @@ class Exp1DemoConfig:
             raise ValueError(f"tasks must be a non-empty subset of {TASKS}")
         if self.episodes < 1 or self.workers < 1:
             raise ValueError("episodes and workers must be >= 1")
+        from trantac.demonstrators.perturb import PerturbConfig
+
+        PerturbConfig(std=self.perturb_mm * 1e-3)  # its bounds are the disturbance's own
 
 
 def quick_config() -> Exp1DemoConfig:
@@ -70,7 +76,8 @@ def quick_config() -> Exp1DemoConfig:
                           protocol=proto, workers=1)
 
 
-def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool, search_side: float = 0.0) -> dict:
+def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool, search_side: float = 0.0,
+                  perturb_mm: float = 0.0) -> dict:
     from trantac.data.record_insertion import InsertionCollectConfig, collect_insertion
     from trantac.evaluation.pipeline import committed_count
 
@@ -78,7 +85,8 @@ def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool, sear
     if have >= n:
         return {"committed": 0, "already": have, "seconds": 0.0}
     stats = collect_insertion(path, InsertionCollectConfig(task=task, episodes=n - have, images=True, base_seed=seed,
-                                                           search_side=search_side), progress=progress)
+                                                           search_side=search_side, perturb_mm=perturb_mm),
+                                progress=progress)
     stats["already"] = have
     return stats
 
@@ -138,45 +146,128 @@ def protocol_runs(cfg: Exp1DemoConfig, task: str, policies: dict[str, Path]) -> 
     return runs
 
 
-def evaluate_stage(runs: list, out: Path, workers: int, progress: bool, echo) -> None:
-    from trantac.evaluation.exp1_run import evaluate_exp1_run
+def _one_thread() -> None:
+    import torch
 
-    for run in runs:
-        if (out / f"{run.name}.json").is_file():
-            echo(f"      {run.name}: done before, kept")
-            continue
-        _, _, text = evaluate_exp1_run(run, out, workers, progress)
-        echo(text)
+    torch.set_num_threads(1)
+
+
+class _Inline:
+    """An executor that runs each job as it is submitted (one worker: everything in turn,
+    with the stages' own progress bars)."""
+
+    def submit(self, fn, *args):
+        from concurrent.futures import Future
+
+        f = Future()
+        try:
+            f.set_result(fn(*args))
+        except BaseException as exc:  # handed to whoever reads the result, as a pool would
+            f.set_exception(exc)
+        return f
+
+    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
+        pass
+
+
+def _timed(fn, *args):
+    t = time.perf_counter()
+    return fn(*args), time.perf_counter() - t
+
+
+def _collect_job(path: Path, task: str, cfg: Exp1DemoConfig, progress: bool) -> dict:
+    return collect_stage(path, task, cfg.episodes, cfg.seed, progress, search_side=1.0 if cfg.search_anchor else 0.0,
+                         perturb_mm=cfg.perturb_mm)
+
+
+def _eval_job(name: str, policy_path: str, run_cfg, out: Path, progress: bool) -> str:
+    from trantac.evaluation.exp1_run import Exp1Run, evaluate_exp1_run
+    from trantac.evaluation.exp2 import PretrainedPolicy
+
+    return evaluate_exp1_run(Exp1Run(name, PretrainedPolicy(policy_path), run_cfg), out, 1, progress)[2]
+
+
+def _jobs_per_task(cfg: Exp1DemoConfig) -> int:
+    """collect + a training per variant + the protocol runs (protocol_runs' count)."""
+    runs = len(VARIANTS) + (2 + 1 if cfg.controls else 0)  # no-aids rows of trantac and vision_force, IMU zeroed
+    return 1 + len(VARIANTS) + runs
 
 
 def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = True, echo=print) -> dict:
-    """Every stage for every task in turn; returns (and writes) results.json."""
+    """Every stage of every task; returns (and writes) results.json.
+
+    With `cfg.workers` > 1 the stages are jobs on that many single-threaded processes, each
+    started as soon as what it needs exists: a task's trainings after its collection, a
+    variant's evaluations after its training, so a core that finishes early takes the next
+    job rather than waiting for the slowest training (a one-core job's progress bar is off;
+    one line per finished job instead). One worker runs everything in turn in this process.
+    `times_s` holds each job's own duration and the whole run's wall time."""
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from tqdm import tqdm
+
     from trantac.evaluation.exp1_run import combine_exp1, finished_runs
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    parallel = cfg.workers > 1
+    inner = progress and not parallel  # two processes' bars would overwrite each other
+    bar = tqdm(total=_jobs_per_task(cfg) * len(cfg.tasks), desc="exp1 demo", unit="job",
+               disable=not (progress and parallel))
+    say = bar.write if progress and parallel else echo
     times: dict[str, float] = {}
     t_all = time.perf_counter()
-    for i, task in enumerate(cfg.tasks, 1):
-        tag = f"[{i}/{len(cfg.tasks)} {task}]"
-        t = time.perf_counter()
-        echo(f"{tag} collecting {cfg.episodes} demonstrations with images")
-        stats = collect_stage(out / task / "demos.zarr", task, cfg.episodes, cfg.seed, progress,
-                              search_side=1.0 if cfg.search_anchor else 0.0)
-        times[f"{task}_collect_s"] = time.perf_counter() - t
-        echo(f"{tag}   {stats.get('already', 0)} kept, {stats.get('committed', 0)} recorded")
-        policies = {}
-        for variant in VARIANTS:
-            t = time.perf_counter()
-            echo(f"{tag} training {variant}")
-            policies[variant] = train_stage(out / task / "demos.zarr", out / task / variant, variant, cfg, progress,
-                                            task)
-            times[f"{task}_train_{variant}_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        echo(f"{tag} evaluating")
-        evaluate_stage(protocol_runs(cfg, task, policies), out / "eval", cfg.workers, progress, echo)
-        times[f"{task}_eval_s"] = time.perf_counter() - t
+    pool = (ProcessPoolExecutor(cfg.workers, mp_context=mp.get_context("spawn"), initializer=_one_thread)
+            if parallel else _Inline())
+    pending: dict = {}
+
+    def submit(key: tuple, fn, *args) -> None:
+        pending[pool.submit(_timed, fn, *args)] = key
+
+    def tag(task: str) -> str:
+        return f"[{cfg.tasks.index(task) + 1}/{len(cfg.tasks)} {task}]"
+
+    try:
+        for task in cfg.tasks:
+            say(f"{tag(task)} collecting {cfg.episodes} demonstrations with images")
+            submit(("collect", task), _collect_job, out / task / "demos.zarr", task, cfg, inner)
+        while pending:
+            finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            for f in [f for f in pending if f in finished]:  # in the order they were submitted
+                kind, task, *rest = pending.pop(f)
+                result, seconds = f.result()
+                bar.update(1)
+                if kind == "collect":
+                    times[f"{task}_collect_s"] = seconds
+                    say(f"{tag(task)}   {result.get('already', 0)} kept, {result.get('committed', 0)} recorded "
+                        f"({seconds:.0f} s)")
+                    for variant in VARIANTS:
+                        say(f"{tag(task)} training {variant}")
+                        submit(("train", task, variant), train_stage, out / task / "demos.zarr", out / task / variant,
+                               variant, cfg, inner, task)
+                elif kind == "train":
+                    variant = rest[0]
+                    times[f"{task}_train_{variant}_s"] = seconds
+                    say(f"{tag(task)}   {variant} trained ({seconds:.0f} s); evaluating it")
+                    for run in protocol_runs(cfg, task, {variant: result}):
+                        if (out / "eval" / f"{run.name}.json").is_file():
+                            say(f"      {run.name}: done before, kept")
+                            bar.update(1)
+                            continue
+                        submit(("eval", task, run.name), _eval_job, run.name, str(result), run.cfg, out / "eval",
+                               inner)
+                else:
+                    times[f"{task}_eval_{rest[0]}_s"] = seconds
+                    say(result)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)  # every finished stage is on disk: a rerun resumes
+        raise
+    pool.shutdown()
+    bar.close()
     times["total_s"] = time.perf_counter() - t_all
+    for task in cfg.tasks:
+        times[f"{task}_eval_s"] = sum(v for k, v in times.items() if k.startswith(f"{task}_eval_") and k != f"{task}_eval_s")
     table = combine_exp1(out / "eval")
     done = finished_runs(out / "eval")
     results = {"config": dataclasses.asdict(cfg), "times_s": times,
@@ -189,5 +280,6 @@ def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = Tru
     if not results["complete_protocol"]:
         echo("(reduced protocol: these numbers are a smoke test, not Experiment 1)")
     echo(f"largest contact force over every control tick of every rollout: {results['max_contact_force_n']:.2f} N")
-    echo(f"total {times['total_s'] / 60:.1f} min; wrote {out / 'results.json'} and {out / 'eval'}/")
+    echo(f"total {times['total_s'] / 60:.1f} min on {cfg.workers} worker(s); wrote {out / 'results.json'} and "
+         f"{out / 'eval'}/")
     return results
