@@ -53,3 +53,21 @@ def test_gain_scales_both_tips_of_a_sample_alike_within_the_range(tmp_path):
     torch.testing.assert_close(a["action"], raw["action"])
     with pytest.raises(ValueError, match="imu_gain_range"):
         TrainConfig(imu_gain_range=(2.0, 1.0))
+
+
+def test_imu_dropout_zeroes_both_tips_of_some_samples_and_nothing_else(tmp_path):
+    tr = Trainer(tiny_policy("tactile"), tiny_train(steps=4, imu_dropout=0.5, batch_size=64), tiny_data(64), tmp_path)
+    raw = {k: v.clone() for k, v in tr.cache.batch(tr.sampler.indices(2)).items()}
+    a, _, _ = tr._local_batch(2)
+    b, _, _ = tr._local_batch(2)
+    left, right = a["observation.imu.left"], a["observation.imu.right"]
+    dropped = (left == 0).flatten(1).all(1)
+    assert 16 < int(dropped.sum()) < 48  # about half of 64
+    assert torch.equal(dropped, (right == 0).flatten(1).all(1))  # both tips of a sample, together
+    torch.testing.assert_close(left[~dropped], raw["observation.imu.left"][~dropped])  # the rest as they were
+    torch.testing.assert_close(b["observation.imu.left"], left)  # the same step drops the same samples
+    torch.testing.assert_close(a["action"], raw["action"])
+    with pytest.raises(ValueError, match="imu_dropout"):
+        TrainConfig(imu_dropout=1.0)
+    with pytest.raises(ValueError, match="reads none"):
+        Trainer(tiny_policy("vision"), tiny_train(steps=4, imu_dropout=0.5), tiny_data(8), tmp_path / "v")

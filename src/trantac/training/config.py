@@ -82,6 +82,12 @@ class TrainConfig:
     # simulated scenes draw the table, part and hub colours and the light per episode, and
     # a cast the size of that spread makes an episode's colours useless as its key.
     image_color: float = 0.0
+    # Modality dropout for the tips: each sample's IMU windows (both tips) are zeros with
+    # this probability, the input the no-touch control (`--imu-zeroed`) feeds; 0: off, as
+    # in the presets. With 40 demonstrations the TranTac policy read the carry from the
+    # tips, which in the air see the hand's own motion; a policy that must also act
+    # without them has to carry by the camera and the pose.
+    imu_dropout: float = 0.0
 
     def __post_init__(self) -> None:
         self.betas = tuple(float(b) for b in self.betas)
@@ -93,6 +99,8 @@ class TrainConfig:
             raise ValueError(f"imu_gain_range must be 0 < low <= high, got {self.imu_gain_range}")
         if not 0.0 <= self.imu_tilt_mix < 1.0:
             raise ValueError(f"imu_tilt_mix must be in [0, 1) (at 1 x and y touches look alike), got {self.imu_tilt_mix}")
+        if not 0.0 <= self.imu_dropout < 1.0:
+            raise ValueError(f"imu_dropout must be in [0, 1), got {self.imu_dropout}")
         if not 0.0 <= self.image_color < 1.0:
             raise ValueError(f"image_color must be in [0, 1), got {self.image_color}")
         if self.image_shift < 0 or not 0.0 <= self.image_jitter < 1.0:

@@ -91,6 +91,8 @@ class Trainer:
                                  f"build it with WindowDataset.for_policy(path, config)")
         if train_config.imu_tilt_mix > 0 and not (policy_config.uses_imu and policy_config.imu_tare > 0):
             raise ValueError("imu_tilt_mix mixes the tared IMU's turns: it needs an IMU variant with imu_tare > 0")
+        if train_config.imu_dropout > 0 and not policy_config.uses_imu:
+            raise ValueError(f"imu_dropout zeroes the tips' windows: the {policy_config.variant!r} variant reads none")
         self.cache = TensorCache(dataset, keys, progress=train_config.progress and self.is_main)
         self._check_shapes()
         self.sampler = StepSampler(len(self.cache), train_config.batch_size, train_config.seed,
@@ -210,9 +212,9 @@ class Trainer:
 
     def _augment_imu(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> None:
         """Scale each sample's IMU windows by a random gain (TrainConfig.imu_gain_range),
-        mix its turns across the gripper axes (imu_tilt_mix) and add a random chip bias
-        (imu_bias_std), drawn for the global batch from (seed, step) so that they are the
-        same under DDP and after a resume."""
+        mix its turns across the gripper axes (imu_tilt_mix), add a random chip bias
+        (imu_bias_std) and zero some samples' windows (imu_dropout), drawn for the global
+        batch from (seed, step) so that they are the same under DDP and after a resume."""
         if not self.pcfg.uses_imu:
             return
         lo, hi = self.tcfg.imu_gain_range
@@ -229,14 +231,18 @@ class Trainer:
             r = r * touch_axis_mask(self.policy.touch_labels(batch[ACTION_KEY].float(), batch[POSE_KEY].float()))
             batch.update(mix_tilt_axes(batch, r))
         std = self.tcfg.imu_bias_std
-        if not any(std):
-            return
-        g = torch.Generator().manual_seed(self.tcfg.seed * 7_919 + step + 1)
-        scale = torch.tensor([std[0]] * 3 + [std[1]] * 3)
-        for key in IMU_KEYS:
-            bias = (torch.randn(n, 6, generator=g) * scale)[sl]
-            x = batch[key]
-            batch[key] = x + bias.to(x.device, x.dtype)[:, None, None, :]  # (B, To, W, 6)
+        if any(std):
+            g = torch.Generator().manual_seed(self.tcfg.seed * 7_919 + step + 1)
+            scale = torch.tensor([std[0]] * 3 + [std[1]] * 3)
+            for key in IMU_KEYS:
+                bias = (torch.randn(n, 6, generator=g) * scale)[sl]
+                x = batch[key]
+                batch[key] = x + bias.to(x.device, x.dtype)[:, None, None, :]  # (B, To, W, 6)
+        if self.tcfg.imu_dropout > 0:  # last: a dropped sample reads exact zeros, as the control's
+            gd = torch.Generator().manual_seed(self.tcfg.seed * 86_028_121 + step + 1)
+            keep = (torch.rand(n, generator=gd) >= self.tcfg.imu_dropout)[sl]
+            for key in IMU_KEYS:
+                batch[key] = batch[key] * keep.to(batch[key].device, batch[key].dtype)[:, None, None, None]
 
     def _augment_images(self, batch: dict[str, torch.Tensor], step: int, n: int, sl: slice) -> None:
         """Shift and colour-jitter each sample's camera frames (TrainConfig.image_shift,
