@@ -114,6 +114,10 @@ def test_failures_are_classified_from_the_end_state():
     assert classify_outcome(_priv(grasped=False), False) == "never_grasped"
     assert classify_outcome(_priv(grasped=False), True) == "dropped"
     assert classify_outcome(_priv(depth=0.004, inside_opening=True), True) == "wedged"
+    # pressed on the rim with the bottom centre over the opening's outline: the contact's
+    # penetration is not an entry
+    pressed = _priv(depth=0.00005, inside_opening=True, prong_bottoms=[np.array([0.0025, 0.0, -0.00005])])
+    assert classify_outcome(pressed, True) == "entrance"
     rim = _priv(depth=-0.001, prong_bottoms=[np.array([0.002, 0.0, 0.001])])
     assert classify_outcome(rim, True) == "entrance"
     two = _priv(depth=-0.001, prong_bottoms=[np.array([0.0, 0.0, 0.0]), np.array([0.03, 0.0, 0.0])],

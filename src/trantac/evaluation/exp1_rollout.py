@@ -25,6 +25,11 @@ OUTCOMES = ("success", "entrance", "wedged", "dropped", "missed", "never_grasped
 # worth around it) and at most ENTRANCE_HEIGHT_M above the board's top face.
 ENTRANCE_RADIUS_M = 5e-3
 ENTRANCE_HEIGHT_M = 3e-3
+# A failed rollout ends "wedged" when every prong is at least this far into its opening:
+# deeper than a press on the rim reaches (the contact's 0.05-0.1 mm penetration at <= 5 N,
+# the rim's 0.3 mm rounding). A bottom centre merely over the opening's outline (the usb
+# shell 2.5 mm off along its 12 mm side) pressed 0.05 mm into the top face is at the entrance.
+WEDGED_DEPTH_M = 1e-3
 
 
 @dataclass
@@ -63,7 +68,7 @@ def lateral_error(priv: dict) -> float:
 def classify_outcome(priv: dict, ever_grasped: bool) -> str:
     """Where a rollout ended, from the privileged state at its end: success; never grasped
     (the pads never held the object); dropped (held once, not now); wedged (every prong
-    below the top face inside its opening, short of the success depth); at the entrance
+    at least WEDGED_DEPTH_M into its opening, short of the success depth); at the entrance
     (on or just above the hole, not in); missed (held somewhere else)."""
     if priv["success"]:
         return "success"
@@ -71,7 +76,7 @@ def classify_outcome(priv: dict, ever_grasped: bool) -> str:
         return "never_grasped"
     if not priv["grasped"]:
         return "dropped"
-    if priv["depth"] > 0 and priv["inside_opening"]:
+    if priv["depth"] >= WEDGED_DEPTH_M and priv["inside_opening"]:
         return "wedged"
     if lateral_error(priv) <= ENTRANCE_RADIUS_M and priv["depth"] >= -ENTRANCE_HEIGHT_M:
         return "entrance"
