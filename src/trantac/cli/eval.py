@@ -58,9 +58,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.set_defaults(func=run_exp2_cli)
     from trantac.cli.eval_exp1 import register_exp1
     from trantac.cli.eval_offline import register_offline
+    from trantac.cli.eval_seeds import register_seeds
 
     register_exp1(esub)
     register_offline(esub)
+    register_seeds(esub)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
