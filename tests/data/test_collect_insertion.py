@@ -63,10 +63,10 @@ def test_disturbed_collection_records_the_demonstrators_command_and_the_way_back
     """--perturb MM: the hand wanders off the recorded commands in the air (the store keeps
     the demonstrator's own), the demonstration still succeeds, and the store says how it
     was disturbed; a disturbance that is no longer one is refused."""
-    def lag(perturb: str) -> tuple[float, dict]:
+    def lag(perturb: str, *extra: str) -> tuple[float, dict]:
         out = tmp_path / f"usb_{perturb}.zarr"
         assert main(["collect", "--task", "usb", "--episodes", "1", "--seed", "3", "--no-images", "--quiet",
-                     "--perturb", perturb, "--out", str(out)]) == 0
+                     "--perturb", perturb, *extra, "--out", str(out)]) == 0
         ep = EpisodeReader(out).load(0)
         assert ep.meta["success"] and ep.meta["max_contact_force_n"] <= 5.0
         close_t = next(e["t"] for e in ep.events if e["name"] == "close_command")
@@ -75,9 +75,13 @@ def test_disturbed_collection_records_the_demonstrators_command_and_the_way_back
         return float(gap.max()), ep.meta
 
     plain, meta0 = lag("0")
-    disturbed, meta = lag("6")
+    disturbed, meta = lag("6", "--perturb-settle", "0.5")
     assert meta0["demonstrator"]["perturb"]["std"] == 0.0 and meta["demonstrator"]["perturb"]["std"] == 0.006
+    assert meta0["demonstrator"]["perturb"]["settle_tau"] == 0.12 and meta["demonstrator"]["perturb"]["settle_tau"] == 0.5
     assert disturbed > plain + 2e-3, (plain, disturbed)
     assert main(["collect", "--task", "usb", "--episodes", "1", "--perturb", "50", "--quiet",
                  "--out", str(tmp_path / "bad.zarr")]) == 2
     assert "perturb" in capsys.readouterr().err
+    assert main(["collect", "--task", "usb", "--episodes", "1", "--perturb", "3", "--perturb-settle", "0", "--quiet",
+                 "--out", str(tmp_path / "bad2.zarr")]) == 2
+    assert "perturb-settle" in capsys.readouterr().err

@@ -25,6 +25,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="disturb the executed command by this standard deviation (mm per horizontal axis, "
                    "upwards only in z) while the hand moves in the air; the store keeps the demonstrator's "
                    "own command, so the demonstrations show the way back onto the path (default 0: none)")
+    g.add_argument("--perturb-settle", type=float, default=0.12, metavar="S",
+                   help="with --perturb: the time constant (s) with which the disturbance decays once the "
+                   "hand's target has arrived (default 0.12); longer keeps more frames of the way back to a "
+                   "grasp or over the hole, where the fingers close or the descent starts")
     g.add_argument("--dagger", metavar="POLICY_DIR",
                    help="the trained policy drives each episode through the control loop until a hand-over "
                    "drawn in --handover, the demonstrator after; every frame is labelled with the "
@@ -73,6 +77,8 @@ def _perturb_m(mm: float) -> float:
 
 def run_insertion(args) -> int:
     _perturb_m(args.perturb)
+    if not args.perturb_settle > 0:
+        raise SystemExit(f"trantac collect: --perturb-settle must be > 0 s, got {args.perturb_settle}")
     if args.evaluate_demonstrator:
         return _evaluate(args)
     if not args.out:
@@ -82,7 +88,7 @@ def run_insertion(args) -> int:
     cfg = InsertionCollectConfig(task=args.task, episodes=args.episodes, images=not args.no_images,
                                  base_seed=args.seed, clearance=_clearances(args.clearance)[0],
                                  keep_failures=args.keep_failures, perturb_mm=args.perturb,
-                                 search_side=args.search_side, grasp_offset_mm=args.grasp_offset)
+                                 perturb_settle_s=args.perturb_settle, search_side=args.search_side, grasp_offset_mm=args.grasp_offset)
     from trantac.cli.collect import print_collected
 
     collect = collect_insertion
@@ -106,7 +112,7 @@ def _evaluate(args) -> int:
     from trantac.demonstrators.insertion import InsertionDemoConfig
     from trantac.demonstrators.perturb import PerturbConfig
 
-    demo = InsertionDemoConfig(perturb=PerturbConfig(std=_perturb_m(args.perturb)))
+    demo = InsertionDemoConfig(perturb=PerturbConfig(std=_perturb_m(args.perturb), settle_tau=args.perturb_settle))
     results = [evaluate_task(args.task, episodes=args.episodes, seed_base=seed, clearance=c,
                              contact_strategy=s, cfg=demo, progress=not args.quiet)
                for c in _clearances(args.clearance) for s in strategies]

@@ -38,6 +38,7 @@ class InsertionCollectConfig:
     # mm, per horizontal axis: the executed command wanders off the demonstrator's while the
     # hand moves in the air, and the store keeps the demonstrator's (demonstrators/perturb.py)
     perturb_mm: float = 0.0
+    perturb_settle_s: float = 0.12  # s: PerturbConfig.settle_tau, the decay once a target has arrived
     # InsertionDemoConfig.search_side: 0 draws the side each ring of the search starts from
     search_side: float = 0.0
     # mm, largest |offset| of a deliberate off-centre grasp (InsertionDemoConfig.grasp_offset)
@@ -52,7 +53,7 @@ class InsertionCollectConfig:
             raise ValueError("episodes must be >= 1 and retries >= 0")
         from trantac.demonstrators.perturb import PerturbConfig
 
-        PerturbConfig(std=self.perturb_mm * 1e-3)  # its bounds are the disturbance's own
+        PerturbConfig(std=self.perturb_mm * 1e-3, settle_tau=self.perturb_settle_s)  # its bounds are its own
         if not 0 <= self.grasp_offset_mm <= 4.0:
             raise ValueError(f"grasp_offset_mm must be in [0, 4] (the pads are 11 mm wide), "
                              f"got {self.grasp_offset_mm}")
@@ -67,7 +68,8 @@ def demonstrator_config(cfg: InsertionCollectConfig):
     from trantac.demonstrators.perturb import PerturbConfig
 
     return InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames,
-                               perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3), search_side=cfg.search_side,
+                               perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3, settle_tau=cfg.perturb_settle_s),
+                               search_side=cfg.search_side,
                                grasp_offset=(0.0, cfg.grasp_offset_mm * 1e-3))
 
 
