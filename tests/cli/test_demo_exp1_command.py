@@ -50,6 +50,9 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
 
     demos = EpisodeReader(out / "usb" / "demos.zarr")
     assert demos.meta(demos.indices[0])["demonstrator"]["perturb"]["std"] == pytest.approx(3e-3)
+    for v, dropout in (("trantac", 0.5), ("vision", 0.0), ("vision_force", 0.0)):  # the tips' windows, for the tips
+        log = json.loads((out / "usb" / v / "train_log.json").read_text())
+        assert log["train_config"]["imu_dropout"] == dropout and log["train_config"]["image_color"] == 0.3
     times = res["times_s"]
     assert {f"usb_train_{v}_s" for v in ("trantac", "vision", "vision_force")} <= set(times)
     assert times["usb_eval_s"] > 0 and times["total_s"] < sum(v for k, v in times.items() if k != "total_s")

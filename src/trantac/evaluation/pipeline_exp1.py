@@ -31,6 +31,10 @@ VARIANTS = ("trantac", "vision", "vision_force")
 EXP1_POLICY = dict(vision_downsample=3, vision_keypoints=32, waypoint_aux_weight=1.0, height_floor=True,
                    absolute_xy=True)
 EXP1_TRAIN = dict(image_jitter=0.5, image_color=0.3)
+# and for the variant that reads the tips, their windows zeroed on half the samples
+# (TrainConfig.imu_dropout): without it the TranTac policy read the carry from the tips'
+# view of the hand's own motion and carried the plug away from the port.
+EXP1_TRAIN_TIPS = dict(imu_dropout=0.5)
 
 
 # A policy that trains in seconds on two cores (the quick run's): the cpu preset's
@@ -47,6 +51,7 @@ class Exp1DemoConfig:
     train_steps: int | None = None  # None: the cpu preset's default
     policy_overrides: dict = field(default_factory=lambda: dict(EXP1_POLICY))  # PolicyConfig fields over the cpu preset
     train_overrides: dict = field(default_factory=lambda: dict(EXP1_TRAIN))  # TrainConfig fields over the preset's
+    tips_train_overrides: dict = field(default_factory=lambda: dict(EXP1_TRAIN_TIPS))  # and over those, for the tips
     protocol: Exp1Config = field(default_factory=lambda: Exp1Config().with_gripper_latch())  # task replaced per task
     controls: bool = True  # the IMU-zeroed TranTac policy, and every row with an aid without it
     # record every search walking its rings from one side (collect --search-side 1) and
@@ -123,7 +128,8 @@ def train_stage(data: Path, out: Path, variant: str, cfg: Exp1DemoConfig, progre
 
     pcfg = policy_config(variant, cfg, task)
     ds = WindowDataset.for_policy(data, pcfg, images=pcfg.uses_vision)
-    tset = {**preset_settings("cpu", pcfg), **cfg.train_overrides}
+    tset = {**preset_settings("cpu", pcfg), **cfg.train_overrides,
+            **(cfg.tips_train_overrides if pcfg.uses_imu else {})}
     if cfg.train_steps is not None:
         tset["steps"] = cfg.train_steps
     return Trainer(pcfg, TrainConfig(seed=cfg.seed, progress=progress, **tset), ds, out).train()
