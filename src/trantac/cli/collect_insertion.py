@@ -88,7 +88,8 @@ def run_insertion(args) -> int:
     cfg = InsertionCollectConfig(task=args.task, episodes=args.episodes, images=not args.no_images,
                                  base_seed=args.seed, clearance=_clearances(args.clearance)[0],
                                  keep_failures=args.keep_failures, perturb_mm=args.perturb,
-                                 perturb_settle_s=args.perturb_settle, search_side=args.search_side, grasp_offset_mm=args.grasp_offset)
+                                 perturb_settle_s=args.perturb_settle, search_side=args.search_side,
+                                 grasp_offset_mm=args.grasp_offset)
     from trantac.cli.collect import print_collected
 
     collect = collect_insertion

@@ -194,9 +194,8 @@ def _eval_job(name: str, policy_path: str, run_cfg, out: Path, progress: bool) -
 
 
 def _jobs_per_task(cfg: Exp1DemoConfig) -> int:
-    """collect + a training per variant + the protocol runs (protocol_runs' count)."""
-    runs = len(VARIANTS) + (2 + 1 if cfg.controls else 0)  # no-aids rows of trantac and vision_force, IMU zeroed
-    return 1 + len(VARIANTS) + runs
+    """collect + a training per variant + its protocol runs (their policies load lazily)."""
+    return 1 + len(VARIANTS) + len(protocol_runs(cfg, cfg.tasks[0], {v: Path(v) for v in VARIANTS}))
 
 
 def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = True, echo=print) -> dict:
@@ -222,7 +221,7 @@ def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = Tru
     bar = tqdm(total=_jobs_per_task(cfg) * len(cfg.tasks), desc="exp1 demo", unit="job",
                disable=not (progress and parallel))
     say = bar.write if progress and parallel else echo
-    times: dict[str, float] = {}
+    times: dict[str, float] = {f"{task}_eval_s": 0.0 for task in cfg.tasks}  # each task's evaluations, summed
     t_all = time.perf_counter()
     pool = (ProcessPoolExecutor(cfg.workers, mp_context=mp.get_context("spawn"), initializer=_one_thread)
             if parallel else _Inline())
@@ -265,6 +264,7 @@ def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = Tru
                                inner)
                 else:
                     times[f"{task}_eval_{rest[0]}_s"] = seconds
+                    times[f"{task}_eval_s"] += seconds
                     say(result)
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)  # every finished stage is on disk: a rerun resumes
@@ -272,8 +272,6 @@ def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = Tru
     pool.shutdown()
     bar.close()
     times["total_s"] = time.perf_counter() - t_all
-    for task in cfg.tasks:
-        times[f"{task}_eval_s"] = sum(v for k, v in times.items() if k.startswith(f"{task}_eval_") and k != f"{task}_eval_s")
     table = combine_exp1(out / "eval")
     done = finished_runs(out / "eval")
     results = {"config": dataclasses.asdict(cfg), "times_s": times,

@@ -58,9 +58,10 @@ def _grid(run: dict) -> dict:
 
 
 def _spread(values: list[float]) -> dict:
+    """Mean, sample standard deviation, worst and best of two or more values."""
     n = len(values)
     mean = sum(values) / n
-    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else float("nan")
+    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
     return {"mean": mean, "sd": sd, "min": min(values), "max": max(values), "n": n}
 
 
