@@ -3,7 +3,8 @@
     collect demonstrations with images (trantac.data.record_insertion)
  -> train the three variants: trantac (vision + tips), vision, vision_force (cpu preset)
  -> evaluate each on the protocol (trantac.evaluation.exp1_run), the TranTac policy also
-    with its IMU zeroed (the no-touch control) and every row with an aid also without it
+    with its IMU zeroed (the no-touch control), every row with an aid also without it, and
+    the F/T policy with its sensor's noise at 0 and twice the world's
  -> Table II beside the paper's, results.json with the forces, times and provenance.
 
 Every stage resumes: a store that already holds the episodes is not collected again, a
@@ -35,6 +36,8 @@ EXP1_TRAIN = dict(image_jitter=0.5, image_color=0.3)
 # (TrainConfig.imu_dropout): without it the TranTac policy read the carry from the tips'
 # view of the hand's own motion and carried the plug away from the port.
 EXP1_TRAIN_TIPS = dict(imu_dropout=0.5)
+# x the world's F/T noise for the F/T policy's extra runs (1, the default, is its own row)
+FT_NOISE_SWEEP = (0.0, 2.0)
 
 
 # A policy that trains in seconds on two cores (the quick run's): the cpu preset's
@@ -53,7 +56,7 @@ class Exp1DemoConfig:
     train_overrides: dict = field(default_factory=lambda: dict(EXP1_TRAIN))  # TrainConfig fields over the preset's
     tips_train_overrides: dict = field(default_factory=lambda: dict(EXP1_TRAIN_TIPS))  # and over those, for the tips
     protocol: Exp1Config = field(default_factory=lambda: Exp1Config().with_gripper_latch())  # task replaced per task
-    controls: bool = True  # the IMU-zeroed TranTac policy, and every row with an aid without it
+    controls: bool = True  # the IMU-zeroed TranTac policy, every row with an aid without it, the F/T noise sweep
     # record every search walking its rings from one side (collect --search-side 1) and
     # condition on the offset from the first touch (PolicyConfig.search_anchor, the task's spec)
     search_anchor: bool = False
@@ -148,6 +151,7 @@ def protocol_runs(cfg: Exp1DemoConfig, task: str, policies: dict[str, Path]) -> 
         if cfg.controls:
             cfgs += [dataclasses.replace(base, aids=False)] if variant in ("trantac", "vision_force") else []
             cfgs += [base.with_imu_zeroed()] if variant == "trantac" else []
+            cfgs += [dataclasses.replace(base, ft_noise_scale=k) for k in FT_NOISE_SWEEP] if variant == "vision_force" else []
         runs += [Exp1Run(run_name(variant, c), PretrainedPolicy(str(path)), c) for c in cfgs]
     return runs
 
