@@ -287,3 +287,30 @@ def test_an_off_centre_grasp_keeps_the_part_where_it_is_seen():
     shift = off.scene.grasp_pos - agent.scene.grasp_pos
     assert 2e-3 - 1e-9 <= np.linalg.norm(shift) <= 2.5e-3 + 1e-9
     assert off.search_sign == agent.search_sign and off.press == agent.press  # the other draws stay
+
+
+def test_a_random_search_draws_its_points_afresh_over_the_disc_and_still_finds_the_opening():
+    from trantac.demonstrators.touch_search import RANDOM_POINTS, TouchSearch
+
+    c = InsertionDemoConfig()
+    from trantac.demonstrators.scene import rot_z
+
+    origin, axes = np.array([0.1, -0.2]), rot_z(0.3)[:2, :2]
+    a = TouchSearch.random(origin, axes, c.search_pitch, c.search_radius, c.yaw_wiggle, np.random.default_rng(4))
+    b = TouchSearch.random(origin, axes, c.search_pitch, c.search_radius, c.yaw_wiggle, np.random.default_rng(4))
+    np.testing.assert_array_equal(a.points, b.points)  # the same stream, the same search
+    off = np.linalg.norm(a.points[:, :2] - origin, axis=1)
+    assert len(a.points) == RANDOM_POINTS and off.max() <= c.search_radius + 1e-12
+    # uniform over the area: half the points within radius / sqrt(2), none favoured by side
+    assert abs(np.mean(off < c.search_radius / np.sqrt(2)) - 0.5) < 0.08
+    assert np.all(np.abs(np.mean(a.points[:, :2] - origin, axis=0)) < 0.2e-3)
+    a.index = len(a.points)
+    assert a.exhausted and a.staggered  # no second pass to queue
+    for seed in range(4):
+        out, names, agent = _run(InsertionDemoConfig(search_pattern="random"), seed)
+        assert out.success, (agent.stage, names)
+    # the episode's other draws are the grid demonstrator's
+    grid, rand = _run(InsertionDemoConfig(), 1)[2], _run(InsertionDemoConfig(search_pattern="random"), 1)[2]
+    assert grid.v == rand.v and grid.press == rand.press and grid.pauses == rand.pauses
+    with pytest.raises(ValueError, match="search_pattern"):
+        InsertionDemoConfig(search_pattern="spiral")

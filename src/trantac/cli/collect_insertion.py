@@ -39,6 +39,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the side each ring of the touch search is walked round from: 0 draws it per "
                    "episode (default), 1 or -1 fixes it (the next touch point then depends on the offset "
                    "from the first touch alone, which PolicyConfig.search_anchor shows a policy)")
+    g.add_argument("--search-pattern", choices=["grid", "random"], default="grid",
+                   help="how the touch search picks its points: grid (rings of a square grid, then the "
+                   "grid half a pitch over; default) or random (each point drawn afresh over the disc, "
+                   "so the next touch depends on where the opening is seen, not on the touches before)")
     g.add_argument("--grasp-offset", type=float, default=0.0, metavar="MM",
                    help="grasp each part deliberately off its centre along the pads' face by up to this many "
                    "mm (uniform, random sign; the demonstrator carries it accordingly), so that the "
@@ -89,7 +93,7 @@ def run_insertion(args) -> int:
                                  base_seed=args.seed, clearance=_clearances(args.clearance)[0],
                                  keep_failures=args.keep_failures, perturb_mm=args.perturb,
                                  perturb_settle_s=args.perturb_settle, search_side=args.search_side,
-                                 grasp_offset_mm=args.grasp_offset)
+                                 search_pattern=args.search_pattern, grasp_offset_mm=args.grasp_offset)
     from trantac.cli.collect import print_collected
 
     collect = collect_insertion
@@ -113,7 +117,8 @@ def _evaluate(args) -> int:
     from trantac.demonstrators.insertion import InsertionDemoConfig
     from trantac.demonstrators.perturb import PerturbConfig
 
-    demo = InsertionDemoConfig(perturb=PerturbConfig(std=_perturb_m(args.perturb), settle_tau=args.perturb_settle))
+    demo = InsertionDemoConfig(perturb=PerturbConfig(std=_perturb_m(args.perturb), settle_tau=args.perturb_settle),
+                               search_pattern=args.search_pattern)
     results = [evaluate_task(args.task, episodes=args.episodes, seed_base=seed, clearance=c,
                              contact_strategy=s, cfg=demo, progress=not args.quiet)
                for c in _clearances(args.clearance) for s in strategies]

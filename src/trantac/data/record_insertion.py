@@ -41,6 +41,7 @@ class InsertionCollectConfig:
     perturb_settle_s: float = 0.12  # s: PerturbConfig.settle_tau, the decay once a target has arrived
     # InsertionDemoConfig.search_side: 0 draws the side each ring of the search starts from
     search_side: float = 0.0
+    search_pattern: str = "grid"  # InsertionDemoConfig.search_pattern: "grid" or "random"
     # mm, largest |offset| of a deliberate off-centre grasp (InsertionDemoConfig.grasp_offset)
     grasp_offset_mm: float = 0.0
 
@@ -69,7 +70,7 @@ def demonstrator_config(cfg: InsertionCollectConfig):
 
     return InsertionDemoConfig(start_wait_frames=cfg.start_wait_frames,
                                perturb=PerturbConfig(std=cfg.perturb_mm * 1e-3, settle_tau=cfg.perturb_settle_s),
-                               search_side=cfg.search_side,
+                               search_side=cfg.search_side, search_pattern=cfg.search_pattern,
                                grasp_offset=(0.0, cfg.grasp_offset_mm * 1e-3))
 
 

@@ -54,6 +54,7 @@ REACH_ABOVE = 15e-3  # m: first move over the object this high above the grasp p
 TURN_SPEED = 0.5  # rad/s: how fast the hand turns about the vertical
 PRESS_GAIN = 1.2e-4  # m per N per frame: the z correction of a light press
 PRESS_STEP = 1.5e-4  # m per frame: the press correction's limit
+SEARCH_PATTERNS = ("grid", "random")  # InsertionDemoConfig.search_pattern
 SETTLED_M = 0.15e-3  # m: the hand is over the next touch point (laterally) within this
 UNLOADED = 0.4  # the press has fallen below this fraction of its set point: the support gives
 
@@ -105,6 +106,10 @@ class InsertionDemoConfig:
     # point is a function of where the hand is relative to the first touch alone (what a
     # policy conditioned on that offset, PolicyConfig.search_anchor, can imitate)
     search_side: float = 0.0
+    # "grid": the square grid ring by ring, then again half a pitch over; "random": each
+    # point drawn afresh over the disc (touch_search.py), so the next touch is a function of
+    # where the opening is seen, not of the touches before it
+    search_pattern: str = "grid"
     # m, |offset| of a deliberate grasp off the part's centre along the pads' face (gripper
     # x, the direction the closing fingers do not centre), drawn per episode with a random
     # sign; the demonstrator knows it and carries the part to the hole accordingly. A
@@ -149,6 +154,8 @@ class InsertionDemoConfig:
             raise ValueError("need press_force < soft_force <= max_force")
         if self.search_pitch <= 0 or self.search_radius < self.search_pitch or self.peck_speed <= 0:
             raise ValueError("search_pitch and peck_speed must be positive, search_radius >= pitch")
+        if self.search_pattern not in SEARCH_PATTERNS:
+            raise ValueError(f"search_pattern must be one of {SEARCH_PATTERNS}, got {self.search_pattern!r}")
         if self.search_side not in (0.0, 1.0, -1.0):
             raise ValueError(f"search_side must be 0 (drawn), 1 or -1, got {self.search_side}")
         if self.drop_depth <= 0 or self.search_lift <= 0 or self.transfer_speed <= 0:
@@ -174,6 +181,7 @@ class InsertionDemonstrator:
     # ---- episode start -----------------------------------------------------------
     def reset(self, seed: int, obs: dict, priv: dict, frame_dt: float, width: float) -> None:
         c = self.cfg
+        self._seed = int(seed)
         self.rng = rng = np.random.default_rng([int(seed), 0xE1])
         self.scene = SceneEstimate.from_privileged(priv, rng, c.hole_error, c.grasp_error, c.yaw_error_std)
         self._draw_style(rng)
@@ -428,8 +436,14 @@ class InsertionDemonstrator:
             return
         c = self.cfg
         # on a grid along the hole's x, y in the world's horizontal plane
-        self._search = TouchSearch(self.contact_pos[:2], self.scene.hole_R[:2, :2], c.search_pitch,
-                                   c.search_radius, self.search_sign, c.yaw_wiggle)
+        axes = self.scene.hole_R[:2, :2]
+        if c.search_pattern == "random":  # its own stream, so that the episode's other draws stay as they were
+            rng = np.random.default_rng([int(self._seed), 0x5EA])
+            self._search = TouchSearch.random(self.contact_pos[:2], axes, c.search_pitch, c.search_radius,
+                                              c.yaw_wiggle, rng)
+        else:
+            self._search = TouchSearch(self.contact_pos[:2], axes, c.search_pitch, c.search_radius,
+                                       self.search_sign, c.yaw_wiggle)
         self._phase = "move"
         self._to("search", -self.pauses[1])
 

@@ -8,6 +8,13 @@ that dips (a corner over the opening) puts that point turned by +-`yaw_wiggle` a
 eight points half a pitch around it next in the queue. When the queue runs out the whole
 disc is gone over once more on the grid shifted by half a pitch, whose points are the
 centres of the first grid's cells.
+
+The random pattern (`TouchSearch.random`) draws every point afresh, uniformly over the disc
+around the first touch, with no second pass: where the next touch lands then depends on
+where the opening is seen and on nothing the hand did before, so a policy that observes
+only the last frames can draw its touches from the same distribution. A grid's next point
+depends on the points already visited, which two frames do not show (docs/findings.md,
+"Experiment 1 policies").
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 MAX_REFINES = 4  # dips felt around per search
+RANDOM_POINTS = 400  # a random search's draws: more touches than fit in the demonstrator's 40 s
 
 
 def peck_points(pitch: float, radius: float, first_sign: float, stagger: bool = False) -> np.ndarray:
@@ -47,6 +55,19 @@ class TouchSearch:
         self.index = 0  # the point being touched
         self.staggered = False
         self.refines = 0
+
+    @classmethod
+    def random(cls, origin_xy: np.ndarray, axes: np.ndarray, pitch: float, radius: float, yaw_wiggle: float,
+               rng: np.random.Generator, n: int = RANDOM_POINTS) -> TouchSearch:
+        """A search whose `n` points are drawn independently and uniformly over the disc of
+        `radius` around the first touch (module doc); the refinements at a dip are as the
+        grid's. It has no staggered pass: once its points run out it is exhausted."""
+        search = cls(origin_xy, axes, pitch, radius, 1.0, yaw_wiggle)
+        r = radius * np.sqrt(rng.uniform(0.0, 1.0, n))  # uniform over the disc's area
+        a = rng.uniform(0.0, 2 * np.pi, n)
+        search.points = search._on_board(np.column_stack([r * np.cos(a), r * np.sin(a)]))
+        search.staggered = True  # nothing more to queue
+        return search
 
     def _on_board(self, pts: np.ndarray, dyaw: float = 0.0) -> np.ndarray:
         """(N, 3): world xy of offsets given in the hole's axes, and the turn to touch them with."""
