@@ -77,3 +77,17 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
     assert (ev / "exp1.png").is_file() and (ev / "exp1_all.json").is_file()
     assert main(["eval", "exp1", "--task", "usb", "--policy", str(out / "usb" / "vision"), "--out", str(ev),
                  "--imu-zeroed", "--quiet"]) == 2  # a vision policy has no IMU to zero
+
+
+def test_demo_refuses_experiment_1_options_for_experiment_2_and_bad_settings(tmp_path, capsys):
+    from trantac.cli.main import main
+    from trantac.evaluation.pipeline_exp1 import Exp1DemoConfig
+
+    for extra in (["--search-pattern", "random"], ["--perturb", "3"], ["--task", "usb"]):
+        assert main(["demo", "--out", str(tmp_path / "x"), *extra]) == 2
+        assert "Experiment 1's" in capsys.readouterr().out
+    assert main(["demo", "--experiment", "1", "--perturb", "50", "--out", str(tmp_path / "y")]) == 2
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+    with pytest.raises(ValueError, match="search_pattern"):
+        Exp1DemoConfig(search_pattern="spiral")
+    assert Exp1DemoConfig(search_pattern="random").search_pattern == "random"

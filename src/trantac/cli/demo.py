@@ -43,6 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "the policies on the hand's offset from the first touch (PolicyConfig.search_anchor)")
     p.add_argument("--perturb", type=float, metavar="MM", help="Experiment 1: the demonstrations' commands "
                    "wander this much in the air (collect --perturb; default 3, 0 off)")
+    p.add_argument("--search-pattern", choices=["grid", "random"], help="Experiment 1: the demonstrator's touch "
+                   "search (collect --search-pattern; default grid)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
 
@@ -52,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.experiment == 1:
         return run_exp1(args)
-    if args.task or args.search_anchor or args.perturb is not None:
-        print("error: --task, --search-anchor and --perturb are Experiment 1's (--experiment 1)")
+    if args.task or args.search_anchor or args.perturb is not None or args.search_pattern:
+        print("error: --task, --search-anchor, --search-pattern and --perturb are Experiment 1's (--experiment 1)")
         return 2
 
     from trantac.evaluation.pipeline import full_config, quick_config, run_demo
@@ -79,7 +81,8 @@ def run_exp1(args: argparse.Namespace) -> int:
         return 2
     cfg = quick_config() if args.quick else Exp1DemoConfig()
     changes = {k: v for k, v in (("workers", args.workers), ("train_steps", args.train_steps),
-                                  ("perturb_mm", args.perturb)) if v is not None}
+                                  ("perturb_mm", args.perturb), ("search_pattern", args.search_pattern))
+               if v is not None}
     if args.search_anchor:
         changes["search_anchor"] = True
     if args.task:

@@ -63,6 +63,8 @@ class Exp1DemoConfig:
     # mm: the demonstrations' commands wander this much in the air (collect --perturb, DART),
     # so the store shows the way back from where a policy drifts to
     perturb_mm: float = 3.0
+    # the demonstrator's touch search: "grid" or "random" (collect --search-pattern)
+    search_pattern: str = "grid"
     workers: int = 2
     seed: int = 0
 
@@ -74,6 +76,10 @@ class Exp1DemoConfig:
         from trantac.demonstrators.perturb import PerturbConfig
 
         PerturbConfig(std=self.perturb_mm * 1e-3)  # its bounds are the disturbance's own
+        from trantac.demonstrators.insertion import SEARCH_PATTERNS
+
+        if self.search_pattern not in SEARCH_PATTERNS:
+            raise ValueError(f"search_pattern must be one of {SEARCH_PATTERNS}, got {self.search_pattern!r}")
 
 
 def quick_config() -> Exp1DemoConfig:
@@ -85,7 +91,7 @@ def quick_config() -> Exp1DemoConfig:
 
 
 def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool, search_side: float = 0.0,
-                  perturb_mm: float = 0.0) -> dict:
+                  perturb_mm: float = 0.0, search_pattern: str = "grid") -> dict:
     from trantac.data.record_insertion import InsertionCollectConfig, collect_insertion
     from trantac.evaluation.pipeline import committed_count
 
@@ -93,7 +99,8 @@ def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool, sear
     if have >= n:
         return {"committed": 0, "already": have, "seconds": 0.0}
     stats = collect_insertion(path, InsertionCollectConfig(task=task, episodes=n - have, images=True, base_seed=seed,
-                                                           search_side=search_side, perturb_mm=perturb_mm),
+                                                           search_side=search_side, perturb_mm=perturb_mm,
+                                                           search_pattern=search_pattern),
                                 progress=progress)
     stats["already"] = have
     return stats
@@ -187,7 +194,7 @@ def _timed(fn, *args):
 
 def _collect_job(path: Path, task: str, cfg: Exp1DemoConfig, progress: bool) -> dict:
     return collect_stage(path, task, cfg.episodes, cfg.seed, progress, search_side=1.0 if cfg.search_anchor else 0.0,
-                         perturb_mm=cfg.perturb_mm)
+                         perturb_mm=cfg.perturb_mm, search_pattern=cfg.search_pattern)
 
 
 def _eval_job(name: str, policy_path: str, run_cfg, out: Path, progress: bool) -> str:
