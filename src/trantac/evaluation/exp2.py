@@ -59,6 +59,10 @@ _WORKER: dict = {}
 
 def _init_worker(world_factory: Callable, policy_factory: Callable, cfg, threads: int,
                  rollout: Callable = run_rollout) -> None:
+    if mp.parent_process() is not None:  # a pool's worker: not left running when its parent is killed
+        from trantac.evaluation.workers import die_with_parent
+
+        die_with_parent()
     try:
         import torch
 

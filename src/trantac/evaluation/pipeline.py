@@ -207,7 +207,9 @@ def _train_beside_then_evaluate(cfg: DemoConfig, out: Path, args: dict, progress
 
     t = time.perf_counter()
     ccfg = cfg.control_exp2 or cfg.exp2
-    with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn")) as pool:
+    from trantac.evaluation.workers import die_with_parent
+
+    with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn"), initializer=die_with_parent) as pool:
         control = pool.submit(control_stage, *args["proprio"], ccfg, out / "exp2")
         tactile = pool.submit(train_stage, *args["tactile"]).result()
         times["train_s"] = time.perf_counter() - t

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from trantac.evaluation.exp1_protocol import TASKS, Exp1Config
 from trantac.evaluation.report import write_json
+from trantac.evaluation.workers import one_thread_worker
 
 VARIANTS = ("trantac", "vision", "vision_force")
 # The recipe of docs/BENCHMARKS.md's Experiment 1 rows, over the cpu preset with the
@@ -163,12 +164,6 @@ def protocol_runs(cfg: Exp1DemoConfig, task: str, policies: dict[str, Path]) -> 
     return runs
 
 
-def _one_thread() -> None:
-    import torch
-
-    torch.set_num_threads(1)
-
-
 class _Inline:
     """An executor that runs each job as it is submitted (one worker: everything in turn,
     with the stages' own progress bars)."""
@@ -234,7 +229,7 @@ def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = Tru
     say = bar.write if progress and parallel else echo
     times: dict[str, float] = {f"{task}_eval_s": 0.0 for task in cfg.tasks}  # each task's evaluations, summed
     t_all = time.perf_counter()
-    pool = (ProcessPoolExecutor(cfg.workers, mp_context=mp.get_context("spawn"), initializer=_one_thread)
+    pool = (ProcessPoolExecutor(cfg.workers, mp_context=mp.get_context("spawn"), initializer=one_thread_worker)
             if parallel else _Inline())
     pending: dict = {}
 
