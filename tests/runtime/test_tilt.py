@@ -180,3 +180,50 @@ def test_admittance_presses_lighter_when_asked():
         for _ in range(50):
             out = adm.update(target, 1.0 * up, 0.004, approach=-up, press_scale=scale)
         assert (out[2] > 1e-4) == moves, (scale, out)
+
+
+def test_a_guard_that_waits_for_a_steady_grip_tares_on_what_the_fingers_hold():
+    cfg = TiltGuardConfig(grip_steady_s=1.5, gyro_time_constant_s=0.0)  # accelerometers alone
+    guard = TiltGuard(cfg)
+    dt, r = 0.004, geo.quat_to_mat(DOWN_Q)
+
+    def window(tilt_y: float) -> tuple[np.ndarray, np.ndarray]:
+        left, right = np.zeros((146, 6)), np.zeros((146, 6))
+        left[:, 1] = right[:, 1] = -G
+        left[:, 0], right[:, 0] = G * tilt_y, -G * tilt_y
+        return left, right
+
+    pos = np.zeros(3)
+
+    def slide(ticks: int, gripper: float) -> np.ndarray:
+        nonlocal pos
+        for _ in range(ticks):  # the policy moves the hand +x, away from a bottom trailing at -x
+            pos = pos + r[:, 0] * 5e-3 * dt
+            out = guard.apply(pos, DOWN_Q, dt, gripper=gripper)
+        return out
+
+    guard.observe(*window(0.0))  # empty fingers at the start: the first tare
+    guard.observe(*window(-0.06))  # the part in the fingers hangs turned by 60 mrad
+    slide(10, 0.08)  # an open gripper that never moved counts as steady: armed, the tare the empty one's
+    assert guard.armed and guard.active
+    held = np.linalg.norm(guard.lateral)
+    slide(1, 0.02)  # the fingers close: disarmed, what it held back handed back at the release speed
+    assert not guard.armed and not guard.active and guard.press_scale == 1.0
+    assert np.linalg.norm(guard.lateral) == pytest.approx(held - cfg.release_speed_m_s * dt)
+    for _ in range(3):
+        guard.observe(*window(-0.06))
+        out = slide(100, 0.02)  # 1.2 s steady: still waiting
+    assert not guard.armed
+    np.testing.assert_allclose(out, pos)
+    slide(100, 0.02)  # 1.6 s: armed, and the next frame is the new reference
+    assert guard.armed
+    guard.observe(*window(-0.06))
+    np.testing.assert_allclose(guard.tilt, 0.0, atol=1e-12)
+    out = slide(50, 0.02)
+    assert not guard.active and guard.active_ticks == 10  # the grasp's own turn is no caught edge
+    np.testing.assert_allclose(out, pos)
+    guard.observe(*window(-0.11))  # a caught edge turns it 50 mrad further
+    slide(20, 0.02)
+    assert guard.active and guard.active_ticks == 30
+    with pytest.raises(ValueError, match="grip_steady_s"):
+        TiltGuardConfig(grip_steady_s=-1.0)
