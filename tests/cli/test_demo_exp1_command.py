@@ -62,6 +62,7 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
     assert (out / "eval" / "exp1.png").stat().st_size > 1000
     table = capsys.readouterr().out
     assert "vision + TranTac" in table and "(65)" in table  # the paper's USB figure beside ours
+    assert "smoke test" in table  # 2 rollouts per run: said so under the table
 
     # a rerun finds every stage done
     assert main(["demo", "--experiment", "1", "--quick", "--quiet", "--out", str(out)]) == 0

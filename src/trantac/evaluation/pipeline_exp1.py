@@ -287,8 +287,10 @@ def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = Tru
     write_json(results, out / "results.json")
     echo("")
     echo(table)
-    if not results["complete_protocol"]:
+    if cfg.protocol.rollouts < 20:
         echo("(reduced protocol: these numbers are a smoke test, not Experiment 1)")
+    elif not results["complete_protocol"]:
+        echo(f"(the protocol on {len(cfg.tasks)} of the {len(TASKS)} tasks: the average is theirs alone)")
     echo(f"largest contact force over every control tick of every rollout: {results['max_contact_force_n']:.2f} N")
     echo(f"total {times['total_s'] / 60:.1f} min on {cfg.workers} worker(s); wrote {out / 'results.json'} and "
          f"{out / 'eval'}/")
