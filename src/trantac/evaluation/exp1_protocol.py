@@ -24,7 +24,6 @@ from dataclasses import dataclass, field
 from trantac.runtime.config import LoopConfig
 from trantac.runtime.safety import SafetyConfig
 from trantac.runtime.settle import SettleConfig
-from trantac.runtime.tilt import TiltGuardConfig
 
 TASKS = ("fmb_rect", "fmb_circle_square", "usb", "key")
 EXP1_SEED_BASE = 7_000_000  # collection seeds stay below 10**6, the demonstrator's held-out set at 9 * 10**6
@@ -43,10 +42,6 @@ EXP1_SAFETY = SafetyConfig(workspace_low=(-0.06, -0.12, -0.03), workspace_high=(
 # settle is armed only once the gripper command has been steady for 1.5 s, so that it is
 # spent on the part's first touch of the board, not on the grasp.
 EXP1_SETTLE = SettleConfig(contact_force_n=1.45, grip_steady_s=1.5)
-# The tilt guard likewise waits for a steady grip and tares on what the fingers then hold:
-# tared on the empty fingers at the start, it read the grasp and the carry's swing as a
-# caught edge and held fmb_rect's carry back (TiltGuardConfig.grip_steady_s).
-EXP1_TILT_GUARD = TiltGuardConfig(grip_steady_s=1.5)
 
 
 def exp1_loop() -> LoopConfig:
@@ -54,7 +49,7 @@ def exp1_loop() -> LoopConfig:
     5 N, safety, watchdog) with the wider workspace and the policy's measured inference
     time charged to the simulated clock; the touch settle's first touch above free-air
     readings."""
-    return LoopConfig(latency="measured", safety=EXP1_SAFETY, settle=EXP1_SETTLE, tilt_guard=EXP1_TILT_GUARD)
+    return LoopConfig(latency="measured", safety=EXP1_SAFETY, settle=EXP1_SETTLE)
 
 
 @dataclass(frozen=True)

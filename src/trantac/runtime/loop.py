@@ -231,7 +231,7 @@ class ControlLoop:
         force_n = float(np.linalg.norm(self.last_force))
         stats.max_force_n = max(stats.max_force_n, force_n)
         approach = approach_axis(safe.quat)  # gripper +z in the world
-        guarded = self.tilt_guard.apply(safe.pos, safe.quat, cfg.control_dt, gripper=safe.gripper)
+        guarded = self.tilt_guard.apply(safe.pos, safe.quat, cfg.control_dt)
         if self.settle.cfg.enabled:
             guarded = self.settle.apply(safe.pos, guarded, safe.quat, force_n, self.robot.ee_pose()[0],
                                         cfg.control_dt, gripper=safe.gripper)

@@ -72,14 +72,6 @@ class TiltGuardConfig:
     # under 1 mrad over an 8 s insertion).
     gyro_time_constant_s: float = 1.0
     sample_rate_hz: float = IMU_RATE_HZ  # IMU output rate (the gyro's time step)
-    # With grip_steady_s > 0 the guard acts only once the gripper command has stayed within
-    # grip_change_m of its value for grip_steady_s, and tares its estimate then: a task that
-    # grasps its part from the table (Experiment 1) starts with empty fingers, so a tare at
-    # the start reads the grasp itself, and the carry's swing, as a caught edge (on
-    # fmb_rect the guard held the carry back for 2,000-8,250 ticks and left pegs 140-170 mm
-    # from the hole). 0: armed and tared from the start (Experiment 2's object is held).
-    grip_steady_s: float = 0.0
-    grip_change_m: float = 1e-3
 
     def __post_init__(self) -> None:
         if self.dead_band_x_rad is not None and self.dead_band_x_rad <= 0:
@@ -92,8 +84,6 @@ class TiltGuardConfig:
             raise ValueError("max_lateral_m must be >= 0 and samples >= 1")
         if self.gyro_time_constant_s < 0 or self.sample_rate_hz <= 0:
             raise ValueError("gyro_time_constant_s must be >= 0 and sample_rate_hz > 0")
-        if self.grip_steady_s < 0 or self.grip_change_m <= 0:
-            raise ValueError("need grip_steady_s >= 0 and grip_change_m > 0")
 
 
 def tilt_from_imu(left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -130,25 +120,6 @@ class TiltGuard:
         self.active_ticks = 0
         self.max_tilt = 0.0
         self._prev: np.ndarray | None = None
-        self._grip: float | None = None  # the gripper command since its last change
-        self._steady_s = float("inf")  # s since then; a gripper that never moved is steady
-        self.armed = True  # a gripper that has not moved since the start counts as steady
-
-    def _track_grip(self, gripper: float | None, dt: float) -> None:
-        """Arm (and tare at the next frame) once the gripper has been steady long enough;
-        disarm when it moves."""
-        cfg = self.cfg
-        if cfg.grip_steady_s <= 0 or gripper is None:
-            return
-        if self._grip is None or abs(gripper - self._grip) > cfg.grip_change_m:
-            self._steady_s = float("inf") if self._grip is None else 0.0
-            self._grip = float(gripper)
-        else:
-            self._steady_s += dt
-        armed = self._steady_s >= cfg.grip_steady_s
-        if armed and not self.armed:  # what the fingers hold now is the reference
-            self._rest, self.tilt = None, np.zeros(2)
-        self.armed = armed
 
     def observe(self, left: np.ndarray, right: np.ndarray) -> None:
         """One frame's IMU windows (n, 6) SI, chip frames; the newest `samples` of them are
@@ -172,25 +143,18 @@ class TiltGuard:
             span = len(rates) / cfg.sample_rate_hz
             self.tilt = self.tilt + (rates - self._rest_rate).sum(axis=0) / cfg.sample_rate_hz
             self.tilt = self.tilt + span / (cfg.gyro_time_constant_s + span) * (measured - self.tilt)
-        if self.armed:
-            self.max_tilt = max(self.max_tilt, float(np.abs(self.tilt).max()))
+        self.max_tilt = max(self.max_tilt, float(np.abs(self.tilt).max()))
 
-    def apply(self, pos: np.ndarray, quat: np.ndarray, dt: float, gripper: float | None = None) -> np.ndarray:
+    def apply(self, pos: np.ndarray, quat: np.ndarray, dt: float) -> np.ndarray:
         """The policy-side target pos (3,) -> the guarded one. While the tilt is outside the
         dead band, the target's sideways motion away from the object's bottom is held back
-        (the hand stops running ahead of what it holds); `press_scale` lightens the press.
-        gripper: this tick's gripper width command (None: a gripper that never moves)."""
+        (the hand stops running ahead of what it holds); `press_scale` lightens the press."""
         cfg = self.cfg
         pos = np.asarray(pos, dtype=np.float64)
         prev, self._prev = self._prev, pos.copy()
         if not cfg.enabled:
             return pos.copy()
-        self._track_grip(gripper, dt)
         r = geo.single_quat_to_mat(quat)  # columns: gripper x, y, z in the world
-        if not self.armed:  # the grip is changing: let go, and hand back what was held at the release speed
-            self.active = False
-            self.lateral = shorten(self.lateral, cfg.release_speed_m_s * dt)
-            return pos + r[:, 0] * self.lateral[0] + r[:, 1] * self.lateral[1]
         band = np.array([cfg.dead_band_rad if cfg.dead_band_x_rad is None else cfg.dead_band_x_rad,
                          cfg.dead_band_rad])  # about gripper (x, y)
         excess = np.sign(self.tilt) * np.maximum(np.abs(self.tilt) - band, 0.0)
