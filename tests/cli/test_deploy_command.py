@@ -99,7 +99,10 @@ def test_ctrl_c_to_a_running_deploy_holds_and_exits_130(policy_dir):
            "OMP_NUM_THREADS": "1"}
     proc = subprocess.Popen([sys.executable, "-m", "trantac.cli.main", "deploy", "--policy", policy_dir,
                              "--duration", "120", "--inference-steps", "2", "--delta", "3"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, cwd=str(ROOT))
+                            stderr=subprocess.PIPE, text=True, env=env, cwd=str(ROOT),
+                            # as from a terminal: a shell that runs this suite in the background
+                            # would hand every child an ignored SIGINT
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 240
         for line in proc.stdout:

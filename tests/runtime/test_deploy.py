@@ -78,7 +78,16 @@ def test_a_robot_fault_stops_the_run(policy):
     assert res.stats.duration_s < 0.5
 
 
-def test_sigint_ends_in_a_safe_stop(policy):
+@pytest.fixture
+def ctrl_c_handler():
+    """Python's own Ctrl-C handler, as in a terminal: a suite that a shell runs in the
+    background starts with SIGINT ignored."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_sigint_ends_in_a_safe_stop(policy, ctrl_c_handler):
     held = []
 
     def hook(t, loop):
