@@ -113,7 +113,6 @@ class TiltGuard:
     def reset(self) -> None:
         self._rest: tuple[np.ndarray, np.ndarray] | None = None
         self._rest_rate = np.zeros(2)  # gyro bias, rad/s about gripper (x, y)
-        self._rate_tared = False
         self.tilt = np.zeros(2)  # rad about gripper (x, y), relative to the start
         self.lateral = np.zeros(2)  # m, offset in gripper (x, y)
         self.active = False
@@ -133,9 +132,7 @@ class TiltGuard:
         rates = turn_rate_from_gyro(new_l[:, 3:], new_r[:, 3:])  # (n, 2)
         if self._rest is None:  # the first window: the robot stands still (tare)
             self._rest = (a_l, a_r)
-            if not self._rate_tared:  # the gyros' bias is the chips', tared once while the robot stands still;
-                self._rest_rate = rates.mean(axis=0)  # a re-tare on a grip may come while the part still swings
-                self._rate_tared = True
+            self._rest_rate = rates.mean(axis=0)
         measured = tilt_from_imu(a_l - self._rest[0], a_r - self._rest[1])
         if cfg.gyro_time_constant_s <= 0:
             self.tilt = measured
