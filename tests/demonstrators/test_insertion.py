@@ -290,11 +290,10 @@ def test_an_off_centre_grasp_keeps_the_part_where_it_is_seen():
 
 
 def test_a_random_search_draws_its_points_afresh_over_the_disc_and_still_finds_the_opening():
+    from trantac.demonstrators.scene import rot_z
     from trantac.demonstrators.touch_search import RANDOM_POINTS, TouchSearch
 
     c = InsertionDemoConfig()
-    from trantac.demonstrators.scene import rot_z
-
     origin, axes = np.array([0.1, -0.2]), rot_z(0.3)[:2, :2]
     a = TouchSearch.random(origin, axes, c.search_pitch, c.search_radius, c.yaw_wiggle, np.random.default_rng(4))
     b = TouchSearch.random(origin, axes, c.search_pitch, c.search_radius, c.yaw_wiggle, np.random.default_rng(4))

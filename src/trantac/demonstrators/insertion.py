@@ -181,8 +181,9 @@ class InsertionDemonstrator:
     # ---- episode start -----------------------------------------------------------
     def reset(self, seed: int, obs: dict, priv: dict, frame_dt: float, width: float) -> None:
         c = self.cfg
-        self._seed = int(seed)
         self.rng = rng = np.random.default_rng([int(seed), 0xE1])
+        # the random search's own stream, so that the episode's other draws stay as they were
+        self._search_rng = np.random.default_rng([int(seed), 0x5EA])
         self.scene = SceneEstimate.from_privileged(priv, rng, c.hole_error, c.grasp_error, c.yaw_error_std)
         self._draw_style(rng)
         if c.grasp_offset[1] > 0:  # drawn after every other draw, so that those stay as they were
@@ -437,10 +438,9 @@ class InsertionDemonstrator:
         c = self.cfg
         # on a grid along the hole's x, y in the world's horizontal plane
         axes = self.scene.hole_R[:2, :2]
-        if c.search_pattern == "random":  # its own stream, so that the episode's other draws stay as they were
-            rng = np.random.default_rng([int(self._seed), 0x5EA])
+        if c.search_pattern == "random":
             self._search = TouchSearch.random(self.contact_pos[:2], axes, c.search_pitch, c.search_radius,
-                                              c.yaw_wiggle, rng)
+                                              c.yaw_wiggle, self._search_rng)
         else:
             self._search = TouchSearch(self.contact_pos[:2], axes, c.search_pitch, c.search_radius,
                                        self.search_sign, c.yaw_wiggle)

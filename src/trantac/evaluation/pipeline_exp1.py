@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from trantac.evaluation.exp1_protocol import TASKS, Exp1Config
+from trantac.evaluation.exp1_protocol import ROLLOUTS, TASKS, Exp1Config
 from trantac.evaluation.report import write_json
 from trantac.evaluation.workers import one_thread_worker
 
@@ -77,10 +77,9 @@ class Exp1DemoConfig:
         from trantac.demonstrators.perturb import PerturbConfig
 
         PerturbConfig(std=self.perturb_mm * 1e-3)  # its bounds are the disturbance's own
-        from trantac.demonstrators.insertion import SEARCH_PATTERNS
+        from trantac.demonstrators.insertion import InsertionDemoConfig
 
-        if self.search_pattern not in SEARCH_PATTERNS:
-            raise ValueError(f"search_pattern must be one of {SEARCH_PATTERNS}, got {self.search_pattern!r}")
+        InsertionDemoConfig(search_pattern=self.search_pattern)  # and the search's the demonstrator's
 
 
 def quick_config() -> Exp1DemoConfig:
@@ -283,11 +282,11 @@ def run_exp1_demo(out_dir: str | Path, cfg: Exp1DemoConfig, progress: bool = Tru
     results = {"config": dataclasses.asdict(cfg), "times_s": times,
                "runs": {k: s for k, (s, _) in done.items()}, "rows": {k: m["row"] for k, (_, m) in done.items()},
                "max_contact_force_n": max(s["max_contact_force_n"] for s, _ in done.values()),
-               "complete_protocol": cfg.protocol.rollouts >= 20 and set(cfg.tasks) == set(TASKS)}
+               "complete_protocol": cfg.protocol.rollouts >= ROLLOUTS and set(cfg.tasks) == set(TASKS)}
     write_json(results, out / "results.json")
     echo("")
     echo(table)
-    if cfg.protocol.rollouts < 20:
+    if cfg.protocol.rollouts < ROLLOUTS:
         echo("(reduced protocol: these numbers are a smoke test, not Experiment 1)")
     elif not results["complete_protocol"]:
         echo(f"(the protocol on {len(cfg.tasks)} of the {len(TASKS)} tasks: the average is theirs alone)")

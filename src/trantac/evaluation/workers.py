@@ -15,6 +15,7 @@ import os
 import signal
 import sys
 import threading
+import time
 
 POLL_S = 1.0  # how often the watch thread looks at the parent
 
@@ -38,7 +39,7 @@ def die_with_parent(poll_s: float = POLL_S) -> None:
 
     def watch() -> None:
         while True:
-            threading.Event().wait(poll_s)
+            time.sleep(poll_s)
             if os.getppid() != parent:
                 os._exit(1)
 
