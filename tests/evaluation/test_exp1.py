@@ -42,8 +42,9 @@ def test_protocol_seeds_are_nobody_elses():
 
 
 @pytest.mark.parametrize("imu,force,zeroed,aids,guard,settle", [
-    (True, False, False, True, True, True),  # vision + TranTac: tips -> both aids
+    (True, False, False, True, True, False),  # vision + TranTac: tips -> tilt guard; no wrist, no settle
     (False, True, False, True, False, True),  # vision + F/T: the wrist feels the touch -> settle
+    (True, True, False, True, True, True),  # tips and wrist: both
     (False, False, False, True, False, False),  # vision only: no touch, no aid
     (True, False, True, True, False, False),  # IMU zeroed: no touch left
     (True, False, False, False, False, False),  # --no-aids

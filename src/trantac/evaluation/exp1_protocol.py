@@ -10,10 +10,12 @@ Success is the simulator's ground truth, nothing else.
 
 Runtime aids (runtime/tilt.py, runtime/settle.py) may only use a sense the row has: the
 tilt guard reads the tips, so only a policy that observes the tips gets it; the touch
-settle acts on the first touch, which the TranTac row feels at its tips and the F/T row at
-the wrist, while the vision-only row feels no touch and gets neither. The IMU-zeroed
-control has no touch left, so no aid either. `aids=False` runs every row bare, so that a
-comparison can be of sensing alone.
+settle takes its first touch from the wrist F/T, so only the F/T row gets it (the tips
+cannot tell the board's touch from the carry's own motion: over 40 fmb_rect
+demonstrations the touch stood above the largest IMU reading of every carry in 5,
+experiments/exp1_tip_touch_vs_carry.py). The
+vision-only row and the IMU-zeroed control get no aid. `aids=False` runs every row bare,
+so that a comparison can be of sensing alone.
 """
 
 from __future__ import annotations
@@ -101,10 +103,10 @@ class Exp1Config:
         """The loop config of a row whose policy observes the tips (uses_imu) and/or the
         wrist F/T (uses_force): the aids its senses allow, none with `aids=False`."""
         tips = self.aids and uses_imu and not self.imu_zeroed
-        touch = tips or (self.aids and uses_force)
+        wrist = self.aids and uses_force
         loop = dataclasses.replace(self.loop, zero_imu_readings=self.imu_zeroed or self.loop.zero_imu_readings)
         return dataclasses.replace(
             loop,
             tilt_guard=dataclasses.replace(loop.tilt_guard, enabled=loop.tilt_guard.enabled and tips),
-            settle=dataclasses.replace(loop.settle, enabled=loop.settle.enabled and touch),
+            settle=dataclasses.replace(loop.settle, enabled=loop.settle.enabled and wrist),
         )
