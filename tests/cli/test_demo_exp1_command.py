@@ -39,8 +39,9 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
         assert all(r["policy_calls"] > 0 for r in data["rollouts"])
         assert meta["packages"]["numpy"] and meta["machine"]["cpu_count"] >= 1
         assert meta["aids_used"]["tilt_guard"] == (name == "trantac_usb_latch")
-        assert meta["aids_used"]["settle"] == (name in ("trantac_usb_latch", "vision_force_usb_latch",
-                                                        "vision_force_usb_latch_ft0", "vision_force_usb_latch_ft2"))
+        # the settle reads the wrist F/T: the F/T rows alone have it
+        assert meta["aids_used"]["settle"] == (name in ("vision_force_usb_latch", "vision_force_usb_latch_ft0",
+                                                        "vision_force_usb_latch_ft2"))
         assert meta["config"]["ft_noise_scale"] == {"ft0": 0.0, "ft2": 2.0}.get(name.rsplit("_", 1)[1], 1.0)
         pcfg = json.loads((out / "usb" / name.split("_usb")[0] / "config.json").read_text())
         assert pcfg["height_floor"] and pcfg["absolute_xy"] and pcfg["waypoint_aux_weight"] > 0
