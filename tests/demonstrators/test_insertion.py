@@ -214,9 +214,9 @@ def test_a_dip_at_a_turned_point_does_not_turn_again_and_refines_are_bounded():
 
 def test_the_search_goes_over_the_staggered_grid_once_then_ends():
     search = _search_at([[0.0, 0.0, 0.0]], index=1)
-    assert search.exhausted and not search.staggered
+    assert search.exhausted and search.second_pass_left
     search.queue_staggered()  # the second grid
-    assert not search.exhausted and search.staggered
+    assert not search.exhausted and not search.second_pass_left
     search.index = len(search.points)
     assert search.exhausted
     with pytest.raises(RuntimeError):
@@ -304,7 +304,9 @@ def test_a_random_search_draws_its_points_afresh_over_the_disc_and_still_finds_t
     assert abs(np.mean(off < c.search_radius / np.sqrt(2)) - 0.5) < 0.08
     assert np.all(np.abs(np.mean(a.points[:, :2] - origin, axis=0)) < 0.2e-3)
     a.index = len(a.points)
-    assert a.exhausted and a.staggered  # no second pass to queue
+    assert a.exhausted and not a.second_pass_left  # no second pass to queue
+    with pytest.raises(RuntimeError):
+        a.queue_staggered()
     for seed in range(4):
         out, names, agent = _run(InsertionDemoConfig(search_pattern="random"), seed)
         assert out.success, (agent.stage, names)

@@ -463,7 +463,7 @@ class InsertionDemonstrator:
             return
         search = self._search
         if search.exhausted:
-            if search.staggered:
+            if not search.second_pass_left:
                 self._event("opening_not_found")
                 self._to("failed")
                 return

@@ -47,13 +47,17 @@ class TouchSearch:
     laid along the hole's axes `axes` (the (2, 2) top-left of its rotation)."""
 
     def __init__(self, origin_xy: np.ndarray, axes: np.ndarray, pitch: float, radius: float,
-                 first_sign: float, yaw_wiggle: float):
+                 first_sign: float, yaw_wiggle: float, offsets: np.ndarray | None = None):
+        """offsets: (N, 2) the touch points in the hole's axes, from the first touch; None:
+        the grid (`peck_points`), with its staggered second pass to come."""
         self.origin, self.axes = np.asarray(origin_xy, float), np.asarray(axes, float)
         self.pitch, self.radius, self.first_sign, self.yaw_wiggle = pitch, radius, first_sign, yaw_wiggle
-        pts = peck_points(pitch, radius, first_sign)
-        self.points = self._on_board(pts[np.any(pts != 0, axis=1)])  # not the first touch itself
+        self.second_pass_left = offsets is None  # the staggered grid, queued once the first runs out
+        if offsets is None:
+            pts = peck_points(pitch, radius, first_sign)
+            offsets = pts[np.any(pts != 0, axis=1)]  # not the first touch itself
+        self.points = self._on_board(np.asarray(offsets, float))
         self.index = 0  # the point being touched
-        self.staggered = False
         self.refines = 0
 
     @classmethod
@@ -61,13 +65,10 @@ class TouchSearch:
                rng: np.random.Generator, n: int = RANDOM_POINTS) -> TouchSearch:
         """A search whose `n` points are drawn independently and uniformly over the disc of
         `radius` around the first touch (module doc); the refinements at a dip are as the
-        grid's. It has no staggered pass: once its points run out it is exhausted."""
-        search = cls(origin_xy, axes, pitch, radius, 1.0, yaw_wiggle)
+        grid's. It has no second pass: once its points run out it is exhausted."""
         r = radius * np.sqrt(rng.uniform(0.0, 1.0, n))  # uniform over the disc's area
         a = rng.uniform(0.0, 2 * np.pi, n)
-        search.points = search._on_board(np.column_stack([r * np.cos(a), r * np.sin(a)]))
-        search.staggered = True  # nothing more to queue
-        return search
+        return cls(origin_xy, axes, pitch, radius, 1.0, yaw_wiggle, offsets=np.column_stack([r * np.cos(a), r * np.sin(a)]))
 
     def _on_board(self, pts: np.ndarray, dyaw: float = 0.0) -> np.ndarray:
         """(N, 3): world xy of offsets given in the hole's axes, and the turn to touch them with."""
@@ -88,11 +89,11 @@ class TouchSearch:
 
     def queue_staggered(self) -> None:
         """Queue the grid shifted by half a pitch (once: the second pass over the disc)."""
-        if self.staggered:
-            raise RuntimeError("the staggered grid is queued once per search")
+        if not self.second_pass_left:
+            raise RuntimeError("the staggered grid is queued once per search, and only after a grid")
         pts = peck_points(self.pitch, self.radius, -self.first_sign, stagger=True)
         self.points = np.vstack([self.points, self._on_board(pts)])
-        self.staggered = True
+        self.second_pass_left = False
 
     def refine_around_current(self) -> int:
         """A dip at the current point: queue it turned by +-yaw_wiggle (sight's heading is

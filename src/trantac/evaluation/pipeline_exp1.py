@@ -19,10 +19,14 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from trantac.evaluation.exp1_protocol import ROLLOUTS, TASKS, Exp1Config
 from trantac.evaluation.report import write_json
 from trantac.evaluation.workers import one_thread_worker
+
+if TYPE_CHECKING:
+    from trantac.data.record_insertion import InsertionCollectConfig
 
 VARIANTS = ("trantac", "vision", "vision_force")
 # The recipe of docs/BENCHMARKS.md's Experiment 1 rows, over the cpu preset with the
@@ -90,18 +94,15 @@ def quick_config() -> Exp1DemoConfig:
                           protocol=proto, workers=1)
 
 
-def collect_stage(path: Path, task: str, n: int, seed: int, progress: bool, search_side: float = 0.0,
-                  perturb_mm: float = 0.0, search_pattern: str = "grid") -> dict:
-    from trantac.data.record_insertion import InsertionCollectConfig, collect_insertion
+def collect_stage(path: Path, collect: InsertionCollectConfig, progress: bool) -> dict:
+    """Collect into `path` until it holds `collect.episodes` committed demonstrations."""
+    from trantac.data.record_insertion import collect_insertion
     from trantac.evaluation.pipeline import committed_count
 
     have = committed_count(path)
-    if have >= n:
+    if have >= collect.episodes:
         return {"committed": 0, "already": have, "seconds": 0.0}
-    stats = collect_insertion(path, InsertionCollectConfig(task=task, episodes=n - have, images=True, base_seed=seed,
-                                                           search_side=search_side, perturb_mm=perturb_mm,
-                                                           search_pattern=search_pattern),
-                                progress=progress)
+    stats = collect_insertion(path, dataclasses.replace(collect, episodes=collect.episodes - have), progress=progress)
     stats["already"] = have
     return stats
 
@@ -187,8 +188,12 @@ def _timed(fn, *args):
 
 
 def _collect_job(path: Path, task: str, cfg: Exp1DemoConfig, progress: bool) -> dict:
-    return collect_stage(path, task, cfg.episodes, cfg.seed, progress, search_side=1.0 if cfg.search_anchor else 0.0,
-                         perturb_mm=cfg.perturb_mm, search_pattern=cfg.search_pattern)
+    from trantac.data.record_insertion import InsertionCollectConfig
+
+    collect = InsertionCollectConfig(task=task, episodes=cfg.episodes, images=True, base_seed=cfg.seed,
+                                     search_side=1.0 if cfg.search_anchor else 0.0, perturb_mm=cfg.perturb_mm,
+                                     search_pattern=cfg.search_pattern)
+    return collect_stage(path, collect, progress)
 
 
 def _eval_job(name: str, policy_path: str, run_cfg, out: Path, progress: bool) -> str:
