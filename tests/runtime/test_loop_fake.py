@@ -125,7 +125,7 @@ def test_imu_zeroed_control_gives_the_policy_and_the_tilt_guard_no_touch(zeroed)
     world, be, loop = make(policy, LoopConfig(zero_imu_readings=zeroed))
     guard_seen = []
     observe = loop.tilt_guard.observe
-    loop.tilt_guard.observe = lambda left, right: (guard_seen.extend([left, right]), observe(left, right))
+    loop.tilt_guard.observe = lambda left, right, **kw: (guard_seen.extend([left, right]), observe(left, right, **kw))
     stats = loop.run(0.5, gripper_width=0.04)
     assert len(policy.seen) == len(guard_seen) == 2 * stats.frames > 0
     for seen in (np.concatenate(policy.seen), np.concatenate(guard_seen)):

@@ -180,3 +180,47 @@ def test_admittance_presses_lighter_when_asked():
         for _ in range(50):
             out = adm.update(target, 1.0 * up, 0.004, approach=-up, press_scale=scale)
         assert (out[2] > 1e-4) == moves, (scale, out)
+
+
+def _tilted(tilt_y: float) -> tuple[np.ndarray, np.ndarray]:
+    """Windows of tips at rest turned by tilt_y about gripper y (accelerometers only)."""
+    left, right = np.zeros((146, 6)), np.zeros((146, 6))
+    left[:, 1] = right[:, 1] = -G
+    left[:, 0], right[:, 0] = G * tilt_y, -G * tilt_y
+    return left, right
+
+
+def test_an_armed_later_guard_ignores_the_grasp_and_the_carry_and_tares_over_the_board():
+    """Experiment 1's arming: nothing is read before the grip has been steady and the hand
+    slow; then the part's hanging turn is the new zero and a further turn reads as usual."""
+    cfg = TiltGuardConfig(arm_speed_m_s=0.03, arm_hold_s=0.5, arm_grip_steady_s=1.5)
+    guard = TiltGuard(cfg)
+    frame = 1 / 24
+    hand = np.zeros(3)
+    for _ in range(24):  # 1 s still with the gripper open: no grasp yet, so not armed
+        guard.observe(*_tilted(0.0), hand_pos=hand, gripper=0.04)
+    assert not guard.armed
+    for k in range(96):  # closed, then carried at 70 mm/s for 4 s, the part swinging 60 mrad
+        hand = hand + np.array([0.07 * frame, 0.0, 0.0])
+        guard.observe(*_tilted(0.06 * (-1) ** k), hand_pos=hand, gripper=0.0)
+    assert not guard.armed and not np.any(guard.tilt) and guard.max_tilt == 0.0
+    assert np.array_equal(guard.apply(np.ones(3), DOWN_Q, 0.004), np.ones(3))  # holds nothing back
+    for _ in range(12):  # slowed to 10 mm/s over the board, the part hanging at 50 mrad
+        hand = hand + np.array([0.01 * frame, 0.0, 0.0])
+        guard.observe(*_tilted(0.05), hand_pos=hand, gripper=0.0)
+    assert guard.armed and np.abs(guard.tilt).max() < 1e-9  # re-tared on the hanging part
+    for _ in range(48):  # an edge catches: 40 mrad more, held 2 s (the gyro-fused estimate follows)
+        guard.observe(*_tilted(0.09), hand_pos=hand, gripper=0.0)
+    assert guard.tilt[1] == pytest.approx(0.04, rel=0.2)
+
+
+def test_arming_needs_the_grasp_to_have_settled():
+    guard = TiltGuard(TiltGuardConfig(arm_speed_m_s=0.03, arm_hold_s=0.5, arm_grip_steady_s=1.5))
+    for k in range(30):  # the hand still, but the gripper closing step by step
+        guard.observe(*_tilted(0.0), hand_pos=np.zeros(3), gripper=0.04 - 0.0013 * k)
+    assert not guard.armed
+    for _ in range(37):  # steady 1.5 s: armed
+        guard.observe(*_tilted(0.0), hand_pos=np.zeros(3), gripper=0.0)
+    assert guard.armed
+    with pytest.raises(ValueError):
+        TiltGuardConfig(arm_speed_m_s=0.0)

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from trantac.runtime.config import LoopConfig
 from trantac.runtime.safety import SafetyConfig
 from trantac.runtime.settle import SettleConfig
+from trantac.runtime.tilt import TiltGuardConfig
 
 TASKS = ("fmb_rect", "fmb_circle_square", "usb", "key")
 EXP1_SEED_BASE = 7_000_000  # collection seeds stay below 10**6, the demonstrator's held-out set at 9 * 10**6
@@ -44,14 +45,18 @@ EXP1_SAFETY = SafetyConfig(workspace_low=(-0.06, -0.12, -0.03), workspace_high=(
 # settle is armed only once the gripper command has been steady for 1.5 s, so that it is
 # spent on the part's first touch of the board, not on the grasp.
 EXP1_SETTLE = SettleConfig(contact_force_n=1.45, grip_steady_s=1.5)
+# The tilt guard is armed over the board, not from the start (runtime/tilt.py): once the
+# grip has been steady for the settle's 1.5 s and the hand slower than 30 mm/s (between the
+# demonstrations' 4-20 mm/s at the board and their 60-80 mm/s carry) for 0.5 s.
+EXP1_TILT_GUARD = TiltGuardConfig(arm_speed_m_s=0.03, arm_hold_s=0.5, arm_grip_steady_s=1.5)
 
 
 def exp1_loop() -> LoopConfig:
     """The runtime of Experiment 1: Experiment 2's (12 Hz calls, ensembling, admittance at
     5 N, safety, watchdog) with the wider workspace and the policy's measured inference
     time charged to the simulated clock; the touch settle's first touch above free-air
-    readings."""
-    return LoopConfig(latency="measured", safety=EXP1_SAFETY, settle=EXP1_SETTLE)
+    readings; the tilt guard armed over the board."""
+    return LoopConfig(latency="measured", safety=EXP1_SAFETY, settle=EXP1_SETTLE, tilt_guard=EXP1_TILT_GUARD)
 
 
 @dataclass(frozen=True)

@@ -177,7 +177,9 @@ class ControlLoop:
         obs = self.assembler.assemble(t)
         if obs is not None:
             self.scheduler.observe(obs.data)
-            self.tilt_guard.observe(obs.data["observation.imu.left"], obs.data["observation.imu.right"])
+            grip = None if self.last_command is None else self.last_command.gripper
+            self.tilt_guard.observe(obs.data["observation.imu.left"], obs.data["observation.imu.right"],
+                                    hand_pos=self.robot.ee_pose()[0], gripper=grip)
             self.watchdog.feed(obs.oldest)
         if frame % self.cfg.policy_every == 0 and obs is not None and not self.watchdog.stale():
             self.stats.policy_calls += int(self.scheduler.request(frame, t))

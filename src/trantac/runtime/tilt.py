@@ -33,6 +33,17 @@ depth. The gyros do not see acceleration, so the estimate is a complementary fil
 rates in the hand's axes (`turn_rate_from_gyro`, the same mounting; the rest window tares
 their bias), pulled towards the accelerometers' reading with that time constant so that
 the integral cannot drift. `gyro_time_constant_s = 0` uses the accelerometers alone.
+
+When to start guarding (`arm_speed_m_s`). Experiment 2's object is held from the start and
+the hand stands still there, so the first window is the rest. Experiment 1's part is
+grasped on the table and carried 60-80 mm/s to the board: tared on the empty fingers, the
+guard read the grasp's own turn and the 100 mm peg's swing in the soft pads as a caught
+edge and held the carry back. There it is armed only once the grasp is done (the gripper
+command closed and then steady for `arm_grip_steady_s`) and the hand has moved slower than
+`arm_speed_m_s` for `arm_hold_s` (over the board: the demonstrations descend and search at
+4-20 mm/s), and the accelerometers are tared again at that moment, on the part as it hangs
+in the grasp; the gyros keep the bias of the start, when the hand stood still. Until then
+the guard reads nothing and holds nothing back.
 """
 
 from __future__ import annotations
@@ -45,7 +56,7 @@ from trantac import geometry as geo
 from trantac.runtime.types import shorten
 from trantac.sensing.imu_model import G
 from trantac.sensing.mounting import in_gripper
-from trantac.sensing.timing import IMU_RATE_HZ, IMU_WINDOW
+from trantac.sensing.timing import FRAME_RATE_HZ, IMU_RATE_HZ, IMU_WINDOW
 
 
 @dataclass(frozen=True)
@@ -72,6 +83,13 @@ class TiltGuardConfig:
     # under 1 mrad over an 8 s insertion).
     gyro_time_constant_s: float = 1.0
     sample_rate_hz: float = IMU_RATE_HZ  # IMU output rate (the gyro's time step)
+    # None: guard from the first window (the object held, the hand still). A speed (m/s):
+    # arm once the grasp is done and the hand has been slower than this for arm_hold_s,
+    # re-taring the accelerometers then (module doc).
+    arm_speed_m_s: float | None = None
+    arm_hold_s: float = 0.5
+    arm_grip_steady_s: float = 1.5  # s the gripper command must hold after it closed
+    grip_change_m: float = 1e-3  # a change of the gripper command larger than this restarts it
 
     def __post_init__(self) -> None:
         if self.dead_band_x_rad is not None and self.dead_band_x_rad <= 0:
@@ -84,6 +102,10 @@ class TiltGuardConfig:
             raise ValueError("max_lateral_m must be >= 0 and samples >= 1")
         if self.gyro_time_constant_s < 0 or self.sample_rate_hz <= 0:
             raise ValueError("gyro_time_constant_s must be >= 0 and sample_rate_hz > 0")
+        if self.arm_speed_m_s is not None and self.arm_speed_m_s <= 0:
+            raise ValueError("arm_speed_m_s must be > 0 (or None)")
+        if self.arm_hold_s < 0 or self.arm_grip_steady_s < 0 or self.grip_change_m <= 0:
+            raise ValueError("need arm_hold_s >= 0, arm_grip_steady_s >= 0 and grip_change_m > 0")
 
 
 def tilt_from_imu(left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -119,10 +141,36 @@ class TiltGuard:
         self.active_ticks = 0
         self.max_tilt = 0.0
         self._prev: np.ndarray | None = None
+        self.armed = self.cfg.arm_speed_m_s is None
+        self._grip: float | None = None  # the command since its last change
+        self._grip_steady_s: float | None = None  # s since the command last changed; None: never closed
+        self._slow_s = 0.0  # s the hand has been slower than arm_speed_m_s
+        self._hand: np.ndarray | None = None
 
-    def observe(self, left: np.ndarray, right: np.ndarray) -> None:
+    def _arming(self, hand_pos: np.ndarray | None, gripper: float | None) -> bool:
+        """One frame of the arming gates (module doc); True once both are met."""
+        cfg, dt = self.cfg, 1.0 / FRAME_RATE_HZ
+        if gripper is not None:
+            g = float(gripper)
+            if self._grip is None:
+                self._grip = g
+            elif abs(g - self._grip) > cfg.grip_change_m:
+                self._grip, self._grip_steady_s = g, 0.0
+            elif self._grip_steady_s is not None:
+                self._grip_steady_s += dt
+        if hand_pos is not None:
+            hand = np.asarray(hand_pos, dtype=np.float64)
+            slow = self._hand is not None and np.linalg.norm(hand - self._hand) / dt < cfg.arm_speed_m_s
+            self._slow_s = self._slow_s + dt if slow else 0.0
+            self._hand = hand.copy()
+        grasped = self._grip_steady_s is not None and self._grip_steady_s >= cfg.arm_grip_steady_s
+        return grasped and self._slow_s >= cfg.arm_hold_s
+
+    def observe(self, left: np.ndarray, right: np.ndarray, hand_pos: np.ndarray | None = None,
+                gripper: float | None = None) -> None:
         """One frame's IMU windows (n, 6) SI, chip frames; the newest `samples` of them are
-        the ones that arrived since the last call."""
+        the ones that arrived since the last call. hand_pos (3,) and gripper (the width
+        command) feed the arming gates of a guard with `arm_speed_m_s` set."""
         cfg = self.cfg
         n = cfg.samples
         new_l, new_r = np.asarray(left, float)[-n:], np.asarray(right, float)[-n:]
@@ -133,6 +181,10 @@ class TiltGuard:
         if self._rest is None:  # the first window: the robot stands still (tare)
             self._rest = (a_l, a_r)
             self._rest_rate = rates.mean(axis=0)
+        if not self.armed:
+            if not self._arming(hand_pos, gripper):
+                return
+            self.armed, self._rest = True, (a_l, a_r)  # the part as it hangs in the grasp: no turn yet
         measured = tilt_from_imu(a_l - self._rest[0], a_r - self._rest[1])
         if cfg.gyro_time_constant_s <= 0:
             self.tilt = measured
