@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from trantac.demonstrators.touch_search import SEARCH_PATTERNS
 from trantac.provenance import provenance
 
 INSERTION_TASKS = ("fmb_rect", "fmb_circle_square", "usb", "key")
@@ -39,7 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the side each ring of the touch search is walked round from: 0 draws it per "
                    "episode (default), 1 or -1 fixes it (the next touch point then depends on the offset "
                    "from the first touch alone, which PolicyConfig.search_anchor shows a policy)")
-    g.add_argument("--search-pattern", choices=["grid", "random"], default="grid",
+    g.add_argument("--search-pattern", choices=SEARCH_PATTERNS, default="grid",
                    help="how the touch search picks its points: grid (rings of a square grid, then the "
                    "grid half a pitch over; default) or random (each point drawn afresh over the disc, "
                    "so the next touch depends on where the opening is seen, not on the touches before)")

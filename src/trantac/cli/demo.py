@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 
+from trantac.demonstrators.touch_search import SEARCH_PATTERNS
 from trantac.errors import UserError
 
 
@@ -43,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "the policies on the hand's offset from the first touch (PolicyConfig.search_anchor)")
     p.add_argument("--perturb", type=float, metavar="MM", help="Experiment 1: the demonstrations' commands "
                    "wander this much in the air (collect --perturb; default 3, 0 off)")
-    p.add_argument("--search-pattern", choices=["grid", "random"], help="Experiment 1: the demonstrator's touch "
+    p.add_argument("--search-pattern", choices=SEARCH_PATTERNS, help="Experiment 1: the demonstrator's touch "
                    "search (collect --search-pattern; default grid)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)

@@ -43,7 +43,7 @@ from trantac.demonstrators.detect import ContactDetector, DetectorConfig, contac
 from trantac.demonstrators.perturb import CommandPerturbation, PerturbConfig
 from trantac.demonstrators.scene import SceneEstimate, rot_z, wrap, yaw_of
 from trantac.demonstrators.scripted import draw_tremor, tremor_at
-from trantac.demonstrators.touch_search import TouchSearch, peck_points
+from trantac.demonstrators.touch_search import SEARCH_PATTERNS, TouchSearch, peck_points
 from trantac import geometry as geo
 
 STAGES = ("wait", "reach", "close", "lift", "carry", "descend", "react", "search", "insert", "push", "unjam",
@@ -54,7 +54,6 @@ REACH_ABOVE = 15e-3  # m: first move over the object this high above the grasp p
 TURN_SPEED = 0.5  # rad/s: how fast the hand turns about the vertical
 PRESS_GAIN = 1.2e-4  # m per N per frame: the z correction of a light press
 PRESS_STEP = 1.5e-4  # m per frame: the press correction's limit
-SEARCH_PATTERNS = ("grid", "random")  # InsertionDemoConfig.search_pattern
 SETTLED_M = 0.15e-3  # m: the hand is over the next touch point (laterally) within this
 UNLOADED = 0.4  # the press has fallen below this fraction of its set point: the support gives
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+SEARCH_PATTERNS = ("grid", "random")  # TouchSearch() and TouchSearch.random; InsertionDemoConfig.search_pattern
 MAX_REFINES = 4  # dips felt around per search
 RANDOM_POINTS = 400  # a random search's draws: more touches than fit in the demonstrator's 40 s
 
@@ -115,4 +116,4 @@ class TouchSearch:
         return len(new)
 
 
-__all__ = ["MAX_REFINES", "TouchSearch", "peck_points"]
+__all__ = ["MAX_REFINES", "SEARCH_PATTERNS", "TouchSearch", "peck_points"]
