@@ -16,7 +16,8 @@ CASES = [(v, {}) for v in sorted(VARIANTS)] + [("vision", {"gripper_state": True
     ("trantac", {"gripper_state": True, "ee_frame": False, "absolute_height": True}),
     ("vision", {"gripper_state": True, "ee_frame": False, "height_floor": True, "absolute_xy": True}),
     ("vision", {"gripper_state": True, "ee_frame": False, "height_ceiling": True,
-                "search_anchor": (0.0, 0.0, 0.03, 0.015)})]
+                "search_anchor": (0.0, 0.0, 0.03, 0.015)}),
+    ("trantac", {"gripper_state": True, "ee_frame": False, "vision_skip": True})]
 
 
 def _policy(variant, student=False, **kw):

@@ -149,3 +149,23 @@ def test_gripper_state_conditions_the_policy_and_is_required():
     del batch["observation.state.gripper"]
     with pytest.raises(KeyError, match="observation.state.gripper"):
         pol.compute_loss(batch)
+
+
+def test_vision_skip_gives_a_fused_policy_the_camera_features_directly():
+    base = tiny_config("trantac")
+    cfg = tiny_config("trantac", vision_skip=True)
+    plain, skip = DiffusionPolicy(base).eval(), DiffusionPolicy(cfg).eval()
+    assert skip.global_cond_dim == plain.global_cond_dim + cfg.obs_horizon * cfg.vision_dim
+    obs = fake_obs(cfg)
+    with torch.no_grad():
+        cond = skip.encode_obs(obs)
+        feats = skip.frame_features(obs)[0].flatten(1)  # the camera's, (B, To * vision_dim)
+    assert cond.shape[1] == skip.global_cond_dim
+    n = skip.config.obs_feature_dim
+    assert torch.equal(cond[:, n:n + feats.shape[1]], feats)  # right after the fused features
+    loss = skip.compute_loss(obs)
+    assert torch.isfinite(loss)
+    with pytest.raises(ValueError, match="vision_skip"):
+        tiny_config("vision", vision_skip=True)  # nothing to skip around
+    with pytest.raises(ValueError, match="vision_skip"):
+        tiny_config("tactile", vision_skip=True)

@@ -234,6 +234,11 @@ class PolicyConfig:
     fusion_layers: int = 1
     fusion_heads: int = 4
     obs_feature_dim: int = 128  # fused tokens -> this (paper: 512), then + ee pose
+    # A fused variant (tips or wrist beside the camera) also conditions on the camera's
+    # per-frame features directly, as the vision-only variant does, beside the fusion
+    # transformer's output: the fused policies grasped less often than the vision-only one
+    # (docs/findings.md, "Experiment 1 policies").
+    vision_skip: bool = False
     dropout: float = 0.0
     # Conditional 1D U-Net.
     down_dims: tuple[int, ...] = (48, 96)
@@ -319,6 +324,9 @@ class PolicyConfig:
         if self.absolute_height and (self.ee_frame or not self.relative_position):
             raise ValueError("absolute_height is the world z of relative world-frame positions: "
                              "it needs ee_frame=False and relative_position=True")
+        if self.vision_skip and not (self.uses_vision and (self.uses_imu or self.uses_force)):
+            raise ValueError("vision_skip passes the camera's features around the fusion: it needs a variant "
+                             "with the camera and the tips or the wrist")
         if self.absolute_xy and self.ee_frame:
             raise ValueError("absolute_xy is the latest step's world x, y: it needs ee_frame=False")
         if self.search_anchor is not None:

@@ -82,7 +82,7 @@ class DiffusionPolicy(nn.Module):
             self.fusion = FusionTransformer(n_tok, cfg.fusion_dim, cfg.fusion_layers, cfg.fusion_heads,
                                             3, cfg.dropout)
             self.obs_proj = nn.Linear(n_tok * cfg.fusion_dim, cfg.obs_feature_dim)
-            obs_dim = cfg.obs_feature_dim
+            obs_dim = cfg.obs_feature_dim + cfg.vision_skip * cfg.obs_horizon * cfg.vision_dim
         elif cfg.uses_vision:
             obs_dim = cfg.obs_horizon * cfg.vision_dim
         self.global_cond_dim = (obs_dim + cfg.obs_horizon * (cfg.pose_dim + cfg.gripper_state)
@@ -269,6 +269,8 @@ class DiffusionPolicy(nn.Module):
             tok = torch.cat([self.to_token[str(m)](p) for m, p in zip(mods, parts)], dim=2)
             tok = self.fusion(tok.flatten(1, 2), self.modality_ids)  # (B, To*k, D)
             feats.append(self.obs_proj(tok.flatten(1)))
+            if cfg.vision_skip:  # the camera's features beside the fusion (PolicyConfig.vision_skip)
+                feats.append(parts[0].flatten(1))
         elif parts:
             feats.append(parts[0].flatten(1))
         state = [pose.flatten(1)]
