@@ -13,9 +13,8 @@ tilt guard reads the tips, so only a policy that observes the tips gets it; the 
 settle takes its first touch from the wrist F/T, so only the F/T row gets it (the tips
 cannot tell the board's touch from the carry's own motion: over 40 fmb_rect
 demonstrations the touch stood above the largest IMU reading of every carry in 5,
-experiments/exp1_tip_touch_vs_carry.py). The
-vision-only row and the IMU-zeroed control get no aid. `aids=False` runs every row bare,
-so that a comparison can be of sensing alone.
+experiments/exp1_tip_touch_vs_carry.py). The vision-only row and the IMU-zeroed control
+get no aid. `aids=False` runs every row bare, so that a comparison can be of sensing alone.
 """
 
 from __future__ import annotations
