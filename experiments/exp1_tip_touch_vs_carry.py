@@ -27,6 +27,7 @@ FRAME_S = 1 / 24
 
 def scores(ep, steady_s: float = 1.5) -> tuple[list[float], list[float]] | None:
     from trantac.demonstrators.detect import ContactDetector, DetectorConfig
+    from trantac.runtime.types import SteadyGrip
     from trantac.sensing.timing import IMU_WINDOW
 
     touch = [e["t"] for e in ep.events if e["name"] == "touch"]
@@ -37,18 +38,14 @@ def scores(ep, steady_s: float = 1.5) -> tuple[list[float], list[float]] | None:
     stamps = ep.imu_t
     never = 1e9
     det = ContactDetector(DetectorConfig(imu_ratio=never, peak_sigma=never))  # never fires: we only read
-    grip, since = None, -never  # a gripper that has not moved yet is not armed (grasp to come)
+    grip = SteadyGrip(1e-3, unmoved_is_steady=False)  # not armed before the grasp, as the tilt guard
     carry, at = [0.0, 0.0], [0.0, 0.0]
     for k, t in enumerate(ep.frames["t"]):
-        g = float(ep.frames["action"][k, -1])
-        if grip is None or abs(g - grip) > 1e-3:
-            since, grip = (-never if grip is None else 0.0), g
-        else:
-            since += FRAME_S
+        grip.update(ep.frames["action"][k, -1], FRAME_S)
         ends = {tip: int(np.searchsorted(stamps[tip], t, side="right")) for tip in imu}
         if min(ends.values()) < IMU_WINDOW:
             continue
-        if since < steady_s:
+        if not grip.held(steady_s):
             det.reset()
             continue
         before = t < t_touch - 0.05

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trantac import geometry as geo
-from trantac.runtime.types import shorten
+from trantac.runtime.types import SteadyGrip, shorten
 
 
 @dataclass(frozen=True)
@@ -77,8 +77,7 @@ class TouchSettle:
         self._left: int | None = None  # hold ticks left; None before the first touch
         self.offset = np.zeros(2)  # m, in gripper (x, y)
         self.ticks = 0  # control ticks spent holding
-        self._grip: float | None = None  # the gripper command since its last change
-        self._steady_s = float("inf")  # s since then; a gripper that never moved is steady
+        self._grip = SteadyGrip(self.cfg.grip_change_m, unmoved_is_steady=True)
 
     @property
     def holding(self) -> bool:
@@ -98,12 +97,8 @@ class TouchSettle:
             return target.copy()
         policy_pos = np.asarray(policy_pos, dtype=np.float64)
         if gripper is not None:
-            if self._grip is None or abs(gripper - self._grip) > cfg.grip_change_m:
-                self._steady_s = float("inf") if self._grip is None else 0.0
-                self._grip = float(gripper)
-            else:
-                self._steady_s += dt
-        armed = self._steady_s >= cfg.grip_steady_s
+            self._grip.update(gripper, dt)
+        armed = self._grip.held(cfg.grip_steady_s)
         if self._left is None and armed and force_n > cfg.contact_force_n:
             self._touch_pos, self._left = policy_pos.copy(), int(round(cfg.hold_s / dt))
         r = geo.single_quat_to_mat(quat)  # columns: gripper x, y, z in the world

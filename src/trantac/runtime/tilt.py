@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trantac import geometry as geo
-from trantac.runtime.types import shorten
+from trantac.runtime.types import SteadyGrip, shorten
 from trantac.sensing.imu_model import G
 from trantac.sensing.mounting import in_gripper
 from trantac.sensing.timing import FRAME_RATE_HZ, IMU_RATE_HZ, IMU_WINDOW
@@ -142,8 +142,7 @@ class TiltGuard:
         self.max_tilt = 0.0
         self._prev: np.ndarray | None = None
         self.armed = self.cfg.arm_speed_m_s is None
-        self._grip: float | None = None  # the command since its last change
-        self._grip_steady_s: float | None = None  # s since the command last changed; None: never closed
+        self._grip = SteadyGrip(self.cfg.grip_change_m, unmoved_is_steady=False)  # steady once it closed
         self._slow_s = 0.0  # s the hand has been slower than arm_speed_m_s
         self._hand: np.ndarray | None = None
 
@@ -151,20 +150,13 @@ class TiltGuard:
         """One frame of the arming gates (module doc); True once both are met."""
         cfg, dt = self.cfg, 1.0 / FRAME_RATE_HZ
         if gripper is not None:
-            g = float(gripper)
-            if self._grip is None:
-                self._grip = g
-            elif abs(g - self._grip) > cfg.grip_change_m:
-                self._grip, self._grip_steady_s = g, 0.0
-            elif self._grip_steady_s is not None:
-                self._grip_steady_s += dt
+            self._grip.update(gripper, dt)
         if hand_pos is not None:
             hand = np.asarray(hand_pos, dtype=np.float64)
             slow = self._hand is not None and np.linalg.norm(hand - self._hand) / dt < cfg.arm_speed_m_s
             self._slow_s = self._slow_s + dt if slow else 0.0
             self._hand = hand.copy()
-        grasped = self._grip_steady_s is not None and self._grip_steady_s >= cfg.arm_grip_steady_s
-        return grasped and self._slow_s >= cfg.arm_hold_s
+        return self._grip.held(cfg.arm_grip_steady_s) and self._slow_s >= cfg.arm_hold_s
 
     def observe(self, left: np.ndarray, right: np.ndarray, hand_pos: np.ndarray | None = None,
                 gripper: float | None = None) -> None:

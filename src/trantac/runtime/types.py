@@ -1,4 +1,5 @@
-"""Small value types shared by the runtime: an end-effector target and its conversions."""
+"""Small value types shared by the runtime: an end-effector target and its conversions,
+and the gripper-steadiness gate of the aids."""
 
 from __future__ import annotations
 
@@ -41,6 +42,33 @@ def shorten(v: np.ndarray, by: float) -> np.ndarray:
     back at a limited speed: the tilt guard's and the touch settle's)."""
     n = float(np.linalg.norm(v))
     return v * (max(0.0, n - by) / n) if n > 0 else v
+
+
+class SteadyGrip:
+    """How long the gripper command has held within `change_m` of its value since it last
+    changed (`steady_s`, s), fed once per period. Before any change `steady_s` is inf with
+    `unmoved_is_steady` (a gripper that never moved counts as steady: the touch settle's
+    gate) and None without (nothing is steady before a first closing: the tilt guard's)."""
+
+    def __init__(self, change_m: float, unmoved_is_steady: bool) -> None:
+        self.change_m, self.unmoved_is_steady = change_m, unmoved_is_steady
+        self.reset()
+
+    def reset(self) -> None:
+        self._grip: float | None = None  # the command since its last change
+        self.steady_s: float | None = float("inf") if self.unmoved_is_steady else None
+
+    def update(self, gripper: float, dt: float) -> None:
+        g = float(gripper)
+        if self._grip is None:
+            self._grip = g
+        elif abs(g - self._grip) > self.change_m:
+            self._grip, self.steady_s = g, 0.0
+        elif self.steady_s is not None:
+            self.steady_s += dt
+
+    def held(self, seconds: float) -> bool:
+        return self.steady_s is not None and self.steady_s >= seconds
 
 
 def interpolate(a: Target, b: Target, s: float) -> Target:
