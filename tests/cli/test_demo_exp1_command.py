@@ -26,7 +26,8 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
         assert (out / "usb" / v / "model.safetensors").is_file()
     # the recipe of the documented rows: the gripper latch in every run, the height floor and
     # the world position in every policy
-    runs = {n + "_latch" for n in ("trantac_usb", "trantac_usb_no_aids", "trantac_usb_imu_zeroed", "vision_usb",
+    # (the TranTac row has no aid in Experiment 1, so no run without one)
+    runs = {n + "_latch" for n in ("trantac_usb", "trantac_usb_imu_zeroed", "vision_usb",
                                    "vision_force_usb", "vision_force_usb_no_aids")}
     runs |= {"vision_force_usb_latch_ft0", "vision_force_usb_latch_ft2"}  # the F/T noise sweep
     assert set(res["runs"]) == runs
@@ -38,7 +39,7 @@ def test_demo_exp1_quick_then_eval_exp1(tmp_path, monkeypatch, capsys):
         assert sum(s["outcomes"].values()) == 2
         assert all(r["policy_calls"] > 0 for r in data["rollouts"])
         assert meta["packages"]["numpy"] and meta["machine"]["cpu_count"] >= 1
-        assert meta["aids_used"]["tilt_guard"] == (name == "trantac_usb_latch")
+        assert not meta["aids_used"]["tilt_guard"]  # off in Experiment 1
         # the settle reads the wrist F/T: the F/T rows alone have it
         assert meta["aids_used"]["settle"] == (name in ("vision_force_usb_latch", "vision_force_usb_latch_ft0",
                                                         "vision_force_usb_latch_ft2"))

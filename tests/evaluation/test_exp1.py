@@ -41,21 +41,44 @@ def test_protocol_seeds_are_nobody_elses():
         Exp1Config(task="slot")
 
 
-@pytest.mark.parametrize("imu,force,zeroed,aids,guard,settle", [
-    (True, False, False, True, True, False),  # vision + TranTac: tips -> tilt guard; no wrist, no settle
-    (False, True, False, True, False, True),  # vision + F/T: the wrist feels the touch -> settle
-    (True, True, False, True, True, True),  # tips and wrist: both
-    (False, False, False, True, False, False),  # vision only: no touch, no aid
-    (True, False, True, True, False, False),  # IMU zeroed: no touch left
-    (True, False, False, False, False, False),  # --no-aids
+@pytest.mark.parametrize("imu,force,zeroed,aids,guard_on,guard,settle", [
+    (True, False, False, True, False, False, False),  # vision + TranTac: the guard is off by default
+    (True, False, False, True, True, True, False),  # ... turned on: tips -> tilt guard; no wrist, no settle
+    (False, True, False, True, False, False, True),  # vision + F/T: the wrist feels the touch -> settle
+    (False, True, False, True, True, False, True),  # ... and never the tips' guard
+    (True, True, False, True, True, True, True),  # tips and wrist: both
+    (False, False, False, True, True, False, False),  # vision only: no touch, no aid
+    (True, False, True, True, True, False, False),  # IMU zeroed: no touch left
+    (True, False, False, False, True, False, False),  # --no-aids
 ])
-def test_aids_follow_the_rows_senses(imu, force, zeroed, aids, guard, settle):
+def test_aids_follow_the_rows_senses(imu, force, zeroed, aids, guard_on, guard, settle):
     cfg = Exp1Config(aids=aids)
+    cfg = cfg.tilt_guard_on() if guard_on else cfg
     cfg = cfg.with_imu_zeroed() if zeroed else cfg
     loop = cfg.loop_for(uses_imu=imu, uses_force=force)
     assert (loop.tilt_guard.enabled, loop.settle.enabled) == (guard, settle)
+    assert cfg.has_aids(imu, force) == (guard or settle)
     assert loop.zero_imu_readings == zeroed
     assert loop.latency == "measured" and loop.admittance.force_limit_n == 5.0
+    if guard:  # armed over the board, not from the start
+        assert loop.tilt_guard.arm_speed_m_s == pytest.approx(0.03)
+
+
+def test_cli_tilt_guard_turns_it_on_and_names_the_run():
+    import argparse
+
+    from trantac.cli.eval_exp1 import build_exp1_config, register_exp1
+    from trantac.evaluation.exp1_run import row_label, run_name
+
+    parser = argparse.ArgumentParser()
+    register_exp1(parser.add_subparsers())
+    args = ["exp1", "--task", "fmb_rect", "--policy", "p"]
+    plain, guarded = (build_exp1_config(parser.parse_args(a)) for a in (args, [*args, "--tilt-guard"]))
+    assert not plain.loop_for(True, False).tilt_guard.enabled and guarded.loop_for(True, False).tilt_guard.enabled
+    assert run_name("trantac", plain) == "trantac_fmb_rect" and row_label("trantac", plain) == "trantac"
+    assert run_name("trantac", guarded) == "trantac_fmb_rect_tilt_guard" and "tilt guard" in row_label("trantac", guarded)
+    bare = dataclasses.replace(guarded, aids=False)  # --no-aids wins over --tilt-guard
+    assert run_name("trantac", bare) == "trantac_fmb_rect_no_aids" and not bare.loop_for(True, False).tilt_guard.enabled
 
 
 def test_cli_gripper_latch_is_on_every_row_and_names_the_run():

@@ -27,7 +27,10 @@ def register_exp1(esub: argparse._SubParsersAction) -> None:
     e.add_argument("--workers", type=int, default=1, help="parallel rollout processes (default 1)")
     e.add_argument("--no-aids", action="store_true", help="without the row's runtime aids (tilt guard, "
                    "touch settle)")
-    e.add_argument("--also-no-aids", action="store_true", help="run with and without the aids")
+    e.add_argument("--also-no-aids", action="store_true", help="run with and without the aids (the second "
+                   "run only where the row has an aid)")
+    e.add_argument("--tilt-guard", action="store_true", help="turn on the tilt guard for a row that reads the "
+                   "tips (off in Experiment 1: it lowered the TranTac row on the protocol grid)")
     e.add_argument("--imu-zeroed", action="store_true", help="the no-touch control: both tips' IMU readings "
                    "zeroed before the policy and the tilt guard see them")
     e.add_argument("--ft-noise-scale", type=float, default=1.0, help="x the wrist F/T sensor's noise "
@@ -60,6 +63,7 @@ def build_exp1_config(args):
                      loop=loop, aids=not args.no_aids, ft_noise_scale=args.ft_noise_scale,
                      clearance=args.clearance * 1e-3, **duration)
     cfg = cfg.with_gripper_latch() if args.gripper_latch else cfg
+    cfg = cfg.tilt_guard_on() if args.tilt_guard else cfg
     return cfg.with_imu_zeroed() if args.imu_zeroed else cfg
 
 
@@ -79,12 +83,15 @@ def run_exp1_cli(args: argparse.Namespace) -> int:
         cfg = build_exp1_config(args)
     except ValueError as exc:
         raise UserError(exc) from None
-    variant = load_config(args.policy).variant
-    cfgs = [cfg] + ([dataclasses.replace(cfg, aids=False)] if args.also_no_aids and cfg.aids else [])
+    pcfg = load_config(args.policy)
+    bare = args.also_no_aids and cfg.has_aids(pcfg.uses_imu, pcfg.uses_force)
+    cfgs = [cfg] + ([dataclasses.replace(cfg, aids=False)] if bare else [])
+    if args.also_no_aids and not bare:
+        print(f"--also-no-aids: a {pcfg.variant} row has no aid in this protocol; one run")
     policy = PretrainedPolicy(args.policy, num_inference_steps=args.inference_steps)
     for c in cfgs:
         try:
-            _, _, text = evaluate_exp1_run(Exp1Run(run_name(variant, c), policy, c), args.out, args.workers,
+            _, _, text = evaluate_exp1_run(Exp1Run(run_name(pcfg.variant, c), policy, c), args.out, args.workers,
                                            progress=not args.quiet)
         except ValueError as exc:
             raise UserError(exc) from None

@@ -9,7 +9,8 @@ at 9_000_000, so the protocol's 7_000_000 and a held-out grid's 8_000_000 reuse 
 Success is the simulator's ground truth, nothing else.
 
 Runtime aids (runtime/tilt.py, runtime/settle.py) may only use a sense the row has: the
-tilt guard reads the tips, so only a policy that observes the tips gets it; the touch
+tilt guard reads the tips, so only a policy that observes the tips may get it (off by
+default here: it lowered the TranTac row, EXP1_TILT_GUARD below); the touch
 settle takes its first touch from the wrist F/T, so only the F/T row gets it (the tips
 cannot tell the board's touch from the carry's own motion: over 40 fmb_rect
 demonstrations the touch stood above the largest IMU reading of every carry in 5,
@@ -44,17 +45,22 @@ EXP1_SAFETY = SafetyConfig(workspace_low=(-0.06, -0.12, -0.03), workspace_high=(
 # settle is armed only once the gripper command has been steady for 1.5 s, so that it is
 # spent on the part's first touch of the board, not on the grasp.
 EXP1_SETTLE = SettleConfig(contact_force_n=1.45, grip_steady_s=1.5)
-# The tilt guard is armed over the board, not from the start (runtime/tilt.py): once the
-# grip has been steady for the settle's 1.5 s and the hand slower than 30 mm/s (between the
-# demonstrations' 4-20 mm/s at the board and their 60-80 mm/s carry) for 0.5 s.
-EXP1_TILT_GUARD = TiltGuardConfig(arm_speed_m_s=0.03, arm_hold_s=0.5, arm_grip_steady_s=1.5)
+# The tilt guard is off in Experiment 1 (`tilt_guard_on` turns it on). On the protocol grid
+# it lowered the TranTac row: fmb_rect 1/20 with it against 5/20 without, circle-square 2/20
+# either way; holding back the hand's motion away from the bottom keeps a tilted 100 mm peg
+# from straightening, and it jams in 0.5 mm of clearance (docs/findings.md, "fmb_rect, the
+# demo's recipe"). Turned on, it is armed over the board, not from the start
+# (runtime/tilt.py): once the grip has been steady for the settle's 1.5 s and the hand slower
+# than 30 mm/s (between the demonstrations' 4-20 mm/s at the board and their 60-80 mm/s
+# carry) for 0.5 s.
+EXP1_TILT_GUARD = TiltGuardConfig(enabled=False, arm_speed_m_s=0.03, arm_hold_s=0.5, arm_grip_steady_s=1.5)
 
 
 def exp1_loop() -> LoopConfig:
     """The runtime of Experiment 1: Experiment 2's (12 Hz calls, ensembling, admittance at
     5 N, safety, watchdog) with the wider workspace and the policy's measured inference
     time charged to the simulated clock; the touch settle's first touch above free-air
-    readings; the tilt guard armed over the board."""
+    readings; the tilt guard off (armed over the board when turned on)."""
     return LoopConfig(latency="measured", safety=EXP1_SAFETY, settle=EXP1_SETTLE, tilt_guard=EXP1_TILT_GUARD)
 
 
@@ -102,6 +108,15 @@ class Exp1Config:
 
     def with_imu_zeroed(self) -> Exp1Config:
         return dataclasses.replace(self, imu_zeroed=True, loop=dataclasses.replace(self.loop, zero_imu_readings=True))
+
+    def tilt_guard_on(self) -> Exp1Config:
+        """The same protocol with the tilt guard on, for the rows that read the tips."""
+        guard = dataclasses.replace(self.loop.tilt_guard, enabled=True)
+        return dataclasses.replace(self, loop=dataclasses.replace(self.loop, tilt_guard=guard))
+
+    def has_aids(self, uses_imu: bool, uses_force: bool) -> bool:
+        """Whether such a row runs with an aid: whether `aids=False` would change its loop."""
+        return self.loop_for(uses_imu, uses_force) != dataclasses.replace(self, aids=False).loop_for(uses_imu, uses_force)
 
     def loop_for(self, uses_imu: bool, uses_force: bool) -> LoopConfig:
         """The loop config of a row whose policy observes the tips (uses_imu) and/or the

@@ -60,13 +60,15 @@ class Exp1Run:
 
 
 def run_name(variant: str, cfg: Exp1Config) -> str:
-    """<variant>_<task>, with _imu_zeroed, _no_aids, _latch, _ft<K> and _<H>hz (calls per
-    second other than 12) where they apply."""
+    """<variant>_<task>, with _imu_zeroed, _no_aids or _tilt_guard (turned on), _latch,
+    _ft<K> and _<H>hz (calls per second other than 12) where they apply."""
     name = f"{variant}_{cfg.task}"
     if cfg.imu_zeroed:
         name += "_imu_zeroed"
     if not cfg.aids:
         name += "_no_aids"
+    elif cfg.loop.tilt_guard.enabled and not cfg.imu_zeroed:
+        name += "_tilt_guard"
     if cfg.loop.gripper_latch.enabled:
         name += "_latch"
     if cfg.ft_noise_scale != 1.0:
@@ -78,7 +80,8 @@ def run_name(variant: str, cfg: Exp1Config) -> str:
 
 def row_label(variant: str, cfg: Exp1Config) -> str:
     """The Table II row of a run: the variant, with a suffix for a control or an ablation."""
-    tags = [t for t, on in (("imu_zeroed", cfg.imu_zeroed), ("no_aids", not cfg.aids),
+    guard = cfg.aids and cfg.loop.tilt_guard.enabled and not cfg.imu_zeroed
+    tags = [t for t, on in (("imu_zeroed", cfg.imu_zeroed), ("no_aids", not cfg.aids), ("tilt guard", guard),
                             ("gripper latch", cfg.loop.gripper_latch.enabled),
                             (f"ft x{cfg.ft_noise_scale:g}", cfg.ft_noise_scale != 1.0),
                             (f"{cfg.loop.policy_hz:g} Hz", cfg.loop.policy_hz != 12.0)) if on]

@@ -151,13 +151,15 @@ def protocol_runs(cfg: Exp1DemoConfig, task: str, policies: dict[str, Path]) -> 
     TranTac policy with its IMU zeroed, and every row that has an aid without it."""
     from trantac.evaluation.exp1_run import Exp1Run, run_name
     from trantac.evaluation.exp2 import PretrainedPolicy
+    from trantac.policy.config import VARIANTS as POLICY_VARIANTS
 
     base = dataclasses.replace(cfg.protocol, task=task)
     runs = []
     for variant, path in policies.items():
         cfgs = [base]
         if cfg.controls:
-            cfgs += [dataclasses.replace(base, aids=False)] if variant in ("trantac", "vision_force") else []
+            senses = POLICY_VARIANTS[variant]
+            cfgs += [dataclasses.replace(base, aids=False)] if base.has_aids(senses["imu"], senses["force"]) else []
             cfgs += [base.with_imu_zeroed()] if variant == "trantac" else []
             cfgs += [dataclasses.replace(base, ft_noise_scale=k) for k in FT_NOISE_SWEEP] if variant == "vision_force" else []
         runs += [Exp1Run(run_name(variant, c), PretrainedPolicy(str(path)), c) for c in cfgs]
