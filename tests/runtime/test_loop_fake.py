@@ -7,6 +7,8 @@ import pytest
 from trantac.runtime import AdmittanceConfig, ControlLoop, LoopConfig, SafetyConfig
 from trantac.runtime.backends import sim_backend
 
+from trantac.geometry import quat_to_mat
+
 from .fakes import DOWN, ConstantPolicy, FakeWorld, NaNPolicy
 
 
@@ -109,6 +111,27 @@ def test_orientation_target_is_slerped_and_rate_limited():
     steps = [quat_angle(a, b) for a, b in zip(quats, quats[1:])]
     assert max(steps) <= loop.cfg.safety.max_angular_speed_rad_s * loop.cfg.control_dt + 1e-9
     assert quat_angle(quats[-1], q_goal) < 1e-6
+
+
+class _FlippingWallWorld(FakeWorld):
+    """A wrist force that flips sign, as when a tilted long peg levers about the hole's
+    edge: the wall pushes the tool -y with 30 N, then +y with 50 N."""
+
+    def wrench(self) -> np.ndarray:
+        fy = 0.0 if self.time < 0.3 else (-30.0 if self.time < 0.5 else 50.0)
+        return np.concatenate([quat_to_mat(self.quat).T @ np.array([0.0, fy, 0.0]), np.zeros(3)])
+
+
+def test_the_admittance_offset_cannot_jerk_the_arm_when_the_wall_force_flips():
+    world = _FlippingWallWorld()
+    be = sim_backend(world, camera=False)
+    be.robot.wait_until(200 * world.physics_dt)
+    loop = ControlLoop(be.robot, ConstantPolicy([0.0, 0.025, 0.08]), be.tactile, be.camera, LoopConfig())
+    sent = []
+    loop.run(1.0, gripper_width=0.04, on_tick=lambda t, lp: sent.append(world.target.copy()))
+    steps = np.linalg.norm(np.diff(np.array(sent), axis=0), axis=1)
+    assert np.max(np.abs(loop.admittance.offset)) > 0.01  # the offset does swing: not vacuous
+    assert steps.max() <= loop.cfg.safety.max_speed_m_s * loop.cfg.control_dt + 1e-9
 
 
 class _RecordingPolicy(ConstantPolicy):

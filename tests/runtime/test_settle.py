@@ -129,7 +129,9 @@ def test_in_the_loop_the_hand_waits_on_the_board_then_slides():
     assert world.pos[0] == pytest.approx(0.04, abs=5e-4)  # and it still got there
     _, stats_off, log_off = _touch_and_slide(SettleConfig(enabled=False))
     assert stats_off.settle_ticks == 0
-    np.testing.assert_allclose(log_off[:, 0], log_off[:, 1], atol=1e-9)  # off: nothing held
+    # off: nothing held (the speed limit on the sum scales x by a hair while the
+    # admittance's offset moves along z)
+    np.testing.assert_allclose(log_off[:, 0], log_off[:, 1], atol=1e-6)
 
 
 def test_a_gripper_that_just_closed_does_not_spend_the_settle():

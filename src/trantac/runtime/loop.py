@@ -239,8 +239,11 @@ class ControlLoop:
                                         cfg.control_dt, gripper=safe.gripper)
         pos = self.admittance.update(guarded, self.last_force, cfg.control_dt, approach,
                                      press_scale=self.tilt_guard.press_scale)
-        if self._last_sent is not None:  # the approach speed limit holds for the sum too
-            pos = self.safety.limit_approach(pos, self._last_sent, safe.quat, cfg.control_dt)
+        if self._last_sent is not None:
+            # The speed limits hold for the sum too: the admittance's offset can swing by
+            # centimetres in a tick when a tilted long peg levers about the hole's edge
+            # and the wall force flips sign, and the arm would follow that swing.
+            pos = self.safety.limit_motion(pos, self._last_sent, safe.quat, cfg.control_dt)
         self._last_sent = pos
         self.robot.set_ee_target(pos, safe.quat)
         self.robot.set_gripper(safe.gripper)

@@ -80,6 +80,14 @@ class SafetyFilter:
             step = step - (along - limit) * approach
         return last_pos + step
 
+    def limit_motion(self, pos: np.ndarray, last_pos: np.ndarray, quat: np.ndarray, dt: float) -> np.ndarray:
+        """Limit the motion from last_pos to pos: along the approach axis as limit_approach,
+        and in every direction to max_speed_m_s."""
+        step = self.limit_approach(pos, last_pos, quat, dt) - last_pos
+        max_step = self.cfg.max_speed_m_s * dt
+        n = float(np.linalg.norm(step))
+        return last_pos + (step * (max_step / n) if n > max_step else step)
+
     def limit(self, target: Target, last: Target | None, dt: float) -> Target:
         cfg = self.cfg
         lo = self.reference + np.asarray(cfg.workspace_low)
@@ -87,10 +95,7 @@ class SafetyFilter:
         pos = np.clip(target.pos, lo, hi)
         quat, width = target.quat, float(np.clip(target.gripper, cfg.gripper_min_m, cfg.gripper_max_m))
         if last is not None:
-            step = self.limit_approach(pos, last.pos, last.quat, dt) - last.pos
-            max_step = cfg.max_speed_m_s * dt
-            n = float(np.linalg.norm(step))
-            pos = last.pos + (step * (max_step / n) if n > max_step else step)
+            pos = self.limit_motion(pos, last.pos, last.quat, dt)
             max_ang = cfg.max_angular_speed_rad_s * dt
             if quat is not last.quat and geo.quat_angle(last.quat, quat) > max_ang:
                 ang = geo.quat_angle(last.quat, quat)
