@@ -33,7 +33,7 @@ def main() -> None:
     ap.add_argument("--json", default=None, help="write every tick here")
     args = ap.parse_args()
 
-    from trantac.evaluation.exp1_protocol import Exp1Config, Exp1Spec
+    from trantac.evaluation.exp1_protocol import Exp1Config, Exp1Spec, exp1_loop
     from trantac.evaluation.exp1_rollout import run_exp1_rollout
     from trantac.evaluation.exp1_run import InsertionEnvFactory
     from trantac.evaluation.exp2 import PretrainedPolicy
@@ -41,8 +41,7 @@ def main() -> None:
     from trantac.policy.policy_dir import load_config
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
-    cfg = Exp1Config(task=args.task, rollouts=1, seed_base=args.seed)
-    cfg = dataclasses.replace(cfg, loop=dataclasses.replace(cfg.loop, latency=latency))
+    cfg = Exp1Config(task=args.task, loop=dataclasses.replace(exp1_loop(), latency=latency))
     if args.gripper_latch:
         cfg = cfg.with_gripper_latch()
     pcfg = load_config(args.policy)
@@ -67,8 +66,7 @@ def main() -> None:
     print(f"largest contact {fc[k]:.2f} N at t = {rows[k]['t']:.3f} s; ticks over 5.5 N: {int((fc > 5.5).sum())}")
     print("   t (s)  stage       depth  contact  wrist xyz (N)          hand - command (mm)     offset (mm)       "
           "turn (rad)  torque (N m)")
-    dt = rows[1]["t"] - rows[0]["t"] if len(rows) > 1 else 1.0
-    span = int(args.window / dt)
+    span = int(args.window / cfg.loop.control_dt)
     for r in rows[max(0, k - span):k + span:4]:
         h, c = 1e3 * np.asarray(r["hand"]), 1e3 * np.asarray(r["command"])
         print(f"{r['t']:8.3f}  {r['stage']:10s} {1e3 * r['depth']:6.1f} {r['contact_n']:7.2f}  "

@@ -4,10 +4,9 @@ limit under a hostile policy, bad actions, stale observations, charged latency."
 import numpy as np
 import pytest
 
+from trantac.geometry import quat_to_mat
 from trantac.runtime import AdmittanceConfig, ControlLoop, LoopConfig, SafetyConfig
 from trantac.runtime.backends import sim_backend
-
-from trantac.geometry import quat_to_mat
 
 from .fakes import DOWN, ConstantPolicy, FakeWorld, NaNPolicy
 
