@@ -1,7 +1,7 @@
 """Where does an Experiment 1 rollout's largest force come from? One rollout, every control
 tick: the object's contact force (simulator truth), the wrist force the admittance reads,
-the admittance's offset, the true wrist torque (no sensor noise drawn: the rollout stays the
-protocol's), the hand's pose and its command.
+the admittance's offset, the true wrist torque about the flange and about the TCP (no sensor
+noise drawn: the rollout stays the protocol's), the hand's pose and its command.
 
     .venv/bin/python experiments/exp1_force_trace.py --task fmb_rect --policy P --seed 8000043 \
         [--gripper-latch] [--latency 0.008] [--window 0.2] [--json trace.json]
@@ -50,13 +50,18 @@ def main() -> None:
     world = env.unwrapped.world
     rows: list[dict] = []
 
+    def tcp_moment(world) -> np.ndarray:
+        """The true wrist torque moved from the flange to the TCP (gripper frame)."""
+        w = world.true_wrench()
+        return w[3:] + np.cross(np.asarray(world.ft_point_in_tcp), w[:3])
+
     def tick(t: float, lp) -> None:
         cmd = lp.last_command
         p = world.privileged()
         rows.append({"t": t, "contact_n": float(world.contact_force()), "wrist_n": lp.last_force.tolist(),
                      "hand": lp.robot.ee_pose()[0].tolist(), "command": cmd.pos.tolist(), "quat": cmd.quat.tolist(),
                      "offset": lp.admittance.offset.tolist(),
-                     "torque_nm": world.true_wrench()[3:].tolist(), "stage": str(p["stage"]), "depth": float(p["depth"])})
+                     "torque_nm": world.true_wrench()[3:].tolist(), "moment_tcp_nm": tcp_moment(world).tolist(), "stage": str(p["stage"]), "depth": float(p["depth"])})
 
     result = run_exp1_rollout(env, policy, Exp1Spec(args.task, 0, args.seed), cfg, on_tick=tick)
     print(result)
@@ -64,8 +69,10 @@ def main() -> None:
     k = int(np.argmax(fc))
     q0 = np.asarray(rows[0]["quat"])
     print(f"largest contact {fc[k]:.2f} N at t = {rows[k]['t']:.3f} s; ticks over 5.5 N: {int((fc > 5.5).sum())}")
+    mt = np.array([np.linalg.norm(r["moment_tcp_nm"]) for r in rows])
+    print(f"largest moment about the TCP {mt.max():.3f} N m at t = {rows[int(np.argmax(mt))]['t']:.3f} s")
     print("   t (s)  stage       depth  contact  wrist xyz (N)          hand - command (mm)     offset (mm)       "
-          "turn (rad)  torque (N m)")
+          "turn (rad)  torque, moment at TCP (N m)")
     span = int(args.window / cfg.loop.control_dt)
     for r in rows[max(0, k - span):k + span:4]:
         h, c = 1e3 * np.asarray(r["hand"]), 1e3 * np.asarray(r["command"])
@@ -73,7 +80,8 @@ def main() -> None:
               f"{np.array2string(np.asarray(r['wrist_n']), precision=1, floatmode='fixed'):22s} "
               f"{np.array2string(h - c, precision=1, floatmode='fixed'):23s} "
               f"{np.array2string(1e3 * np.asarray(r['offset']), precision=1, floatmode='fixed'):17s} "
-              f"{quat_angle(q0, np.asarray(r['quat'])):.3f}      {np.linalg.norm(r['torque_nm']):.3f}")
+              f"{quat_angle(q0, np.asarray(r['quat'])):.3f}      {np.linalg.norm(r['torque_nm']):.3f}  "
+              f"{np.linalg.norm(r['moment_tcp_nm']):.3f}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"result": result.row(), "ticks": rows}, f)

@@ -110,3 +110,34 @@ def test_stale_imu_stream_holds_position_then_resumes(world):
     assert stats.stale_ticks >= len(frozen)
     assert x[-1] - frozen[-1] > 0.005  # and moving again once samples flow
     assert abs(world.ee_target()[0][0] - (x0 + 0.02)) < 2e-3
+
+
+@pytest.fixture(scope="module")
+def rect_world():
+    from trantac.sim.insertion.config import InsertionWorldConfig
+    from trantac.sim.insertion.world import InsertionWorld
+
+    w = InsertionWorld(InsertionWorldConfig(task="fmb_rect", render=False))
+    yield w
+    w.close()
+
+
+@pytest.mark.parametrize("limited", [True, False], ids=["torsion-limit", "no-torsion-limit"])
+def test_a_hostile_twist_of_a_peg_in_its_hole_is_limited_only_with_the_torsion_limit(rect_world, limited):
+    """The FMB rectangle held 5 mm into its hole; a policy that turns the hand 0.3 rad past
+    its pose at every call: the walls take the twist as a couple the wrist's force misses."""
+    import dataclasses
+
+    from trantac.evaluation.hostile import twist_case
+    from trantac.runtime.torsion import TorsionConfig
+
+    cfg = LoopConfig() if limited else dataclasses.replace(LoopConfig(), torsion=TorsionConfig(enabled=limited))
+    r = twist_case(rect_world, 0.3, cfg, 2.0)
+    limit = cfg.admittance.force_limit_n
+    if limited:
+        assert r["max_contact_force_n"] <= 1.10 * limit
+        assert r["max_torsion_nm"] <= cfg.torsion.limit_nm
+        assert r["max_torsion_nm"] > cfg.torsion.setpoint_nm  # it did twist: the limit was tested
+        assert r["held"]
+    else:
+        assert r["max_contact_force_n"] > 3 * limit

@@ -12,6 +12,7 @@ from trantac.runtime.gripper_latch import GripperLatchConfig
 from trantac.runtime.safety import SafetyConfig
 from trantac.runtime.settle import SettleConfig
 from trantac.runtime.tilt import TiltGuardConfig
+from trantac.runtime.torsion import TorsionConfig
 from trantac.sensing.timing import FRAME_RATE_HZ, IMU_WINDOW
 
 
@@ -38,6 +39,7 @@ class LoopConfig:
     zero_imu_readings: bool = False
     ensemble: EnsembleConfig = field(default_factory=EnsembleConfig)
     admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
+    torsion: TorsionConfig = field(default_factory=TorsionConfig)  # the moment about the tool's axis
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     tilt_guard: TiltGuardConfig = field(default_factory=TiltGuardConfig)  # reads the tips' IMU
     settle: SettleConfig = field(default_factory=SettleConfig)  # a still moment after landing

@@ -11,6 +11,7 @@ Per control tick (`control_hz`, 250 Hz) at t:
   hold instead when the watchdog says stale or the last chunk was rejected;
   safety (workspace, speed) -> tilt guard (the held object's tilt, felt by the tips)
   -> touch settle (a still moment after the first touch, 1.0 s by default) -> admittance (force limit)
+  and torsion limit (the moment about the tool's axis) -> the speed limits again, on the sum
   -> robot.set_ee_target.
 The robot's `wait_until` is the only thing that passes time: simulation steps the
 physics there, hardware sleeps.
@@ -37,6 +38,7 @@ from trantac.runtime.scheduler import PolicyLike, SyncScheduler, ThreadScheduler
 from trantac.runtime.settle import TouchSettle
 from trantac.runtime.tactile.base import TactileSource
 from trantac.runtime.tilt import TiltGuard
+from trantac.runtime.torsion import TorsionLimiter
 from trantac.runtime.types import Target, interpolate
 
 
@@ -54,6 +56,8 @@ class LoopStats:
     settle_ticks: int = 0  # ticks held still after the first touch (runtime/settle.py)
     max_tilt_rad: float = 0.0  # largest tilt of the held object the tips measured
     max_force_n: float = 0.0  # largest wrist force magnitude seen at any control tick
+    max_torsion_nm: float = 0.0  # largest wrist torsion about the tool's axis at any tick
+    torsion_ticks: int = 0  # ticks where the torsion limit turned the command (runtime/torsion.py)
     gripper_latch_call: int | None = None  # the policy call that closed the gripper latch
     inference_s: list[float] = field(default_factory=list)
     stopped_by: str = "duration"
@@ -65,6 +69,7 @@ class LoopStats:
             "policy_calls": self.policy_calls, "rejected_chunks": self.rejected_chunks,
             "stale_ticks": self.stale_ticks, "hold_ticks": self.hold_ticks,
             "clamped_ticks": self.clamped_ticks, "max_force_n": self.max_force_n,
+            "max_torsion_nm": self.max_torsion_nm, "torsion_ticks": self.torsion_ticks,
             "tilt_guard_ticks": self.tilt_guard_ticks, "max_tilt_rad": self.max_tilt_rad,
             "settle_ticks": self.settle_ticks, "gripper_latch_call": self.gripper_latch_call,
             "inference_mean_s": float(inf.mean()), "inference_max_s": float(inf.max()),
@@ -90,6 +95,7 @@ class ControlLoop:
                                               zero_imu_readings=self.cfg.zero_imu_readings)
         self.ensembler = TemporalEnsembler(self.cfg.ensemble)
         self.admittance = AdmittanceController(self.cfg.admittance)
+        self.torsion = TorsionLimiter(self.cfg.torsion)
         self.safety = SafetyFilter(self.cfg.safety)
         self.tilt_guard = TiltGuard(self.cfg.tilt_guard)
         self.settle = TouchSettle(self.cfg.settle)
@@ -100,7 +106,8 @@ class ControlLoop:
         else:
             self.scheduler = ThreadScheduler(policy)
         self.last_command: Target | None = None  # after safety, before admittance
-        self.last_force = np.zeros(3)
+        self.last_force = np.zeros(3)  # N, world frame, on the tool
+        self.last_moment = np.zeros(3)  # N m about the TCP, world frame
 
     def _hold_target(self, gripper: float) -> Target:
         """Hold where the policy-side command is (safety-limited, before the admittance
@@ -127,13 +134,13 @@ class ControlLoop:
         cfg, robot = self.cfg, self.robot
         if not (duration_s > 0 and math.isfinite(duration_s)):
             raise ValueError("duration_s must be positive and finite")
-        for part in (self.policy, self.scheduler, self.ensembler, self.admittance, self.watchdog, self.tilt_guard,
-                     self.settle):
+        for part in (self.policy, self.scheduler, self.ensembler, self.admittance, self.torsion, self.watchdog,
+                     self.tilt_guard, self.settle):
             part.reset()
         self.stats = stats = LoopStats()
         self.t0 = t0 = robot.time()
         self.last_command = None
-        self._last_sent: np.ndarray | None = None
+        self._last_sent: tuple[np.ndarray, np.ndarray] | None = None  # pos, quat
         self._goal_cache: tuple = (None, None)
         start = self._hold_target(gripper_width)
         self.gripper_latch.reset(start.gripper)
@@ -168,6 +175,8 @@ class ControlLoop:
         stats.tilt_guard_ticks = self.tilt_guard.active_ticks
         stats.max_tilt_rad = self.tilt_guard.max_tilt
         stats.settle_ticks = self.settle.ticks
+        stats.max_torsion_nm = self.torsion.max_torsion_nm
+        stats.torsion_ticks = self.torsion.active_ticks
         stats.gripper_latch_call = self.gripper_latch.closed_at_call
         stats.duration_s = robot.time() - t0
         return stats
@@ -229,7 +238,7 @@ class ControlLoop:
             stats.hold_ticks += 1
             stats.stale_ticks += int(stale)
         safe = self.safety.limit(desired, self.last_command, cfg.control_dt)
-        self.last_force = self.robot.contact_force_world()
+        self.last_force, self.last_moment = self.robot.contact_wrench_world()
         force_n = float(np.linalg.norm(self.last_force))
         stats.max_force_n = max(stats.max_force_n, force_n)
         approach = approach_axis(safe.quat)  # gripper +z in the world
@@ -239,12 +248,14 @@ class ControlLoop:
                                         cfg.control_dt, gripper=safe.gripper)
         pos = self.admittance.update(guarded, self.last_force, cfg.control_dt, approach,
                                      press_scale=self.tilt_guard.press_scale)
+        quat = self.torsion.update(safe.quat, self.last_moment, cfg.control_dt)
         if self._last_sent is not None:
             # The speed limits hold for the sum too: the admittance's offset can swing by
             # centimetres in a tick when a tilted long peg levers about the hole's edge
             # and the wall force flips sign, and the arm would follow that swing.
-            pos = self.safety.limit_motion(pos, self._last_sent, safe.quat, cfg.control_dt)
-        self._last_sent = pos
-        self.robot.set_ee_target(pos, safe.quat)
+            pos = self.safety.limit_motion(pos, self._last_sent[0], safe.quat, cfg.control_dt)
+            quat = self.safety.limit_turn(quat, self._last_sent[1], cfg.control_dt)
+        self._last_sent = (pos, quat)
+        self.robot.set_ee_target(pos, quat)
         self.robot.set_gripper(safe.gripper)
         self.last_command = safe

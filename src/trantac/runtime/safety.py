@@ -88,6 +88,15 @@ class SafetyFilter:
         n = float(np.linalg.norm(step))
         return last_pos + (step * (max_step / n) if n > max_step else step)
 
+    def limit_turn(self, quat: np.ndarray, last_quat: np.ndarray, dt: float) -> np.ndarray:
+        """Limit the rotation from last_quat to quat to max_angular_speed_rad_s. A turn at
+        the limit itself passes unchanged (the angle's rounding is ~1e-8 rad)."""
+        max_ang = self.cfg.max_angular_speed_rad_s * dt
+        ang = geo.quat_angle(last_quat, quat)
+        if ang > max_ang * (1.0 + 1e-6):
+            return geo.quat_slerp(last_quat, quat, max_ang / ang)
+        return np.asarray(quat, dtype=np.float64)
+
     def limit(self, target: Target, last: Target | None, dt: float) -> Target:
         cfg = self.cfg
         lo = self.reference + np.asarray(cfg.workspace_low)

@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 from trantac import geometry as geo  # noqa: E402
 from trantac.sensing.imu_model import IMUModel  # noqa: E402
 from trantac.sim.config import WorldConfig  # noqa: E402
-from trantac.sim.mjcf import build_mjcf  # noqa: E402
+from trantac.sim.mjcf import FLANGE_Z, build_mjcf  # noqa: E402
 from trantac.sim.objects import ObjectSpec, get_object  # noqa: E402
 from trantac.sim.task import DIRECTIONS, check_request, evaluate, gripper_quat, sample_placement  # noqa: E402,F401
 
@@ -54,6 +54,9 @@ class ImuBatch:
 
 class SlotWorld:
     """The simulated slot world. Call `reset` before anything else."""
+
+    # `wrench()` is the F/T sensor's at the flange: its torque is about this point (m, TCP frame)
+    ft_point_in_tcp = (0.0, 0.0, FLANGE_Z)
 
     def __init__(self, cfg: WorldConfig | None = None):
         self.cfg = cfg or WorldConfig()

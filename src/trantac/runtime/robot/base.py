@@ -86,9 +86,25 @@ class Robot(ABC):
         """Safe stop: keep the arm where its controller's target is now and stop the
         gripper where it is (never open it: the tool would drop the held object)."""
 
-    def contact_force_world(self) -> np.ndarray:
-        """(3,) force on the tool in the world frame, from `wrench()` and `ee_pose()`."""
+    #: Where `wrench()` takes its torque, in the TCP frame (m): the origin for an arm that
+    #: reports the wrench at the TCP (Flexiv's ext_wrench_in_tcp), the sensor's centre for
+    #: a flange sensor read as it is.
+    wrench_point_in_tcp: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def contact_wrench_world(self) -> tuple[np.ndarray, np.ndarray]:
+        """(3,) force (N) on the tool and (3,) its moment (N m) about the TCP, world frame,
+        from one `wrench()` reading and `ee_pose()`. About the TCP, a force through the
+        held object's axis (pressing it into a hole) has no moment; a hand turned against
+        an object held in its hole shows as one."""
         from trantac.geometry import single_quat_to_mat
 
         _, quat = self.ee_pose()
-        return single_quat_to_mat(quat) @ np.asarray(self.wrench()[:3], dtype=np.float64)
+        rot = single_quat_to_mat(quat)
+        w = np.asarray(self.wrench(), dtype=np.float64)
+        # moment about the TCP = moment about the sensor point + (sensor point - TCP) x force
+        moment = w[3:6] + np.cross(np.asarray(self.wrench_point_in_tcp, dtype=np.float64), w[:3])
+        return rot @ w[:3], rot @ moment
+
+    def contact_force_world(self) -> np.ndarray:
+        """(3,) force on the tool in the world frame (`contact_wrench_world`'s force)."""
+        return self.contact_wrench_world()[0]

@@ -24,6 +24,8 @@ class SimRobot(Robot):
         self.world = world
         self.on_imu = on_imu
         self.imu_samples = 0
+        # the simulated F/T sensor sits at the flange, behind the TCP
+        self.wrench_point_in_tcp = tuple(getattr(world, "ft_point_in_tcp", (0.0, 0.0, 0.0)))
 
     def time(self) -> float:
         return float(self.world.time)
@@ -84,7 +86,7 @@ class GraspingSimRobot(SimRobot):
     a downward force up to that weight is the lift taking the weight up (a touch pushes the
     tool up or sideways) and is not passed on either: at lift-off the weight comes on within
     10 ms with a jerk that reads 1.3 N, faster than a filter can tell it. Only
-    `contact_force_world` (what the admittance and the settle read) is compensated;
+    `contact_wrench_world`'s force (what the admittance and the settle read) is compensated;
     `wrench()`, the policy's observation, stays the sensor's reading, as in the
     demonstrations.
     """
@@ -106,19 +108,21 @@ class GraspingSimRobot(SimRobot):
         width = float(self.world.gripper_width())
         return width > self.HOLD_MARGIN_M and float(self.world.gripper_command()) < width - self.HOLD_MARGIN_M
 
-    def contact_force_world(self) -> np.ndarray:
-        force = super().contact_force_world()
+    def contact_wrench_world(self) -> tuple[np.ndarray, np.ndarray]:
+        # The payload's weight (0.6-0.8 N) hangs at most a centimetre or so off the TCP's
+        # axis, a moment about the TCP of ~0.01 N m: not compensated.
+        force, moment = super().contact_wrench_world()
         t = self.time()
         if not self.holding():  # the filter starts again at the next grasp, from the table's 0
             self.carrying, self._fz, self._t = False, 0.0, t
-            return force
+            return force, moment
         a = 1.0 - float(np.exp(-max(t - self._t, 0.0) / self.FILTER_S))
         self._fz += a * (float(force[2]) - self._fz)
         self._t = t
         if not self.carrying and self._fz <= -0.5 * self.weight_n:
             self.carrying = True
         if self.carrying:
-            return force + np.array([0.0, 0.0, self.weight_n])
+            return force + np.array([0.0, 0.0, self.weight_n]), moment
         # held, still on the table: a downward pull up to the weight is the lift taking the
         # weight up, not a touch
-        return force + np.array([0.0, 0.0, min(self.weight_n, max(0.0, -float(force[2])))])
+        return force + np.array([0.0, 0.0, min(self.weight_n, max(0.0, -float(force[2])))]), moment
