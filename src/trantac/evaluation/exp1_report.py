@@ -35,6 +35,7 @@ def summarise_exp1(results: Sequence[Exp1RolloutResult], force_limit_n: float = 
         "mean_time_to_insert_s": float(np.mean(times)) if times else None,
         "max_contact_force_n": float(max(r.max_contact_force_n for r in results)),
         "max_wrist_force_n": float(max(r.max_wrist_force_n for r in results)),
+        "max_torsion_nm": float(max(r.max_torsion_nm for r in results)),
         "rollouts_over_limit": {"threshold_n": limit,
                                 "contact": int(sum(r.max_contact_force_n > limit for r in results)),
                                 "wrist": int(sum(r.max_wrist_force_n > limit for r in results))},
@@ -68,7 +69,8 @@ def format_run(name: str, variant: str, task: str, summary: dict, wall_s: float 
         f"(95% Wilson {lo:.1f}-{hi:.1f}%)" + (f"   paper {ref:.0f}%" if ref is not None else ""),
         f"  time to insert {'-' if t is None else f'{t:.1f} s'} (mean of successes); "
         f"inference {1e3 * summary['inference_mean_s']:.1f} ms per call",
-        f"  largest contact force {summary['max_contact_force_n']:.2f} N, wrist {summary['max_wrist_force_n']:.2f} N; "
+        f"  largest contact force {summary['max_contact_force_n']:.2f} N, wrist {summary['max_wrist_force_n']:.2f} N, "
+        f"torsion {summary.get('max_torsion_nm', 0.0):.3f} N m; "
         f"rollouts over {over['threshold_n']:.1f} N: {over['contact']} (contact), {over['wrist']} (wrist)",
         f"  failures end: {fails}",
     ])

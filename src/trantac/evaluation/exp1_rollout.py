@@ -54,6 +54,8 @@ class Exp1RolloutResult:
     tilt_guard_ticks: int
     max_tilt_mrad: float
     settle_ticks: int
+    max_torsion_nm: float = 0.0  # the wrist's torsion about the tool's axis, largest over ticks
+    torsion_ticks: int = 0  # control ticks the torsion limit turned the command (runtime/torsion.py)
 
     def row(self) -> dict:
         return dataclasses.asdict(self)
@@ -164,4 +166,5 @@ def run_exp1_rollout(env, policy: PolicyLike, spec: Exp1Spec, cfg: Exp1Config,
         policy_calls=stats.policy_calls, inference_mean_s=summ["inference_mean_s"], hold_ticks=stats.hold_ticks,
         rejected_chunks=stats.rejected_chunks, tilt_guard_ticks=stats.tilt_guard_ticks,
         max_tilt_mrad=1e3 * stats.max_tilt_rad, settle_ticks=stats.settle_ticks,
+        max_torsion_nm=float(stats.max_torsion_nm), torsion_ticks=stats.torsion_ticks,
     )

@@ -3,7 +3,7 @@
 ControlLoop (loop.py) assembles observations by timestamp (observation.py), schedules
 inference (scheduler.py), ensembles chunks (ensemble.py), interpolates targets
 (types.py), applies safety (safety.py), the tilt guard (tilt.py: the held object's tilt, felt
-by the tips) and the force-limited admittance (admittance.py).
+by the tips), the force-limited admittance (admittance.py) and the torsion limit (torsion.py).
 Backends: robot/, camera/, tactile/ each have base.py, sim.py and a hardware adapter.
 See docs/runtime.md.
 """
@@ -14,10 +14,11 @@ from trantac.runtime.ensemble import EnsembleConfig, TemporalEnsembler
 from trantac.runtime.loop import ControlLoop, LoopStats
 from trantac.runtime.safety import SafetyConfig, SafetyFilter, Watchdog
 from trantac.runtime.tilt import TiltGuard, TiltGuardConfig
+from trantac.runtime.torsion import TorsionConfig, TorsionLimiter
 from trantac.runtime.types import Target
 
 __all__ = [
     "AdmittanceConfig", "AdmittanceController", "ControlLoop", "EnsembleConfig", "LoopConfig",
     "LoopStats", "SafetyConfig", "SafetyFilter", "Target", "TemporalEnsembler", "TiltGuard", "TiltGuardConfig",
-    "Watchdog",
+    "TorsionConfig", "TorsionLimiter", "Watchdog",
 ]
