@@ -116,3 +116,41 @@ def test_without_the_torsion_limit_the_same_turn_twists_far_past_it():
     cfg = dataclasses.replace(LoopConfig(), torsion=TorsionConfig(enabled=False))
     torsion, _, _, _ = _turn_against_the_hole(cfg)
     assert torsion.max() > 5.0 * cfg.torsion.limit_nm
+
+
+def test_the_wrench_moment_is_taken_about_the_tcp():
+    """A flange sensor 12 cm behind the TCP: a force through the TCP has no moment there,
+    a pure couple keeps its moment, both turned into the world by the pose."""
+    from trantac.runtime.robot.base import Robot
+
+    class _FlangeRobot(Robot):
+        wrench_point_in_tcp = (0.0, 0.0, -0.12)
+
+        def __init__(self, w):
+            self.w = np.asarray(w, float)
+
+        def time(self):
+            return 0.0
+
+        def wait_until(self, t):
+            pass
+
+        def ee_pose(self):
+            return np.zeros(3), DOWN.copy()
+
+        def wrench(self):
+            return self.w
+
+        def set_ee_target(self, pos, quat):
+            pass
+
+        def set_gripper(self, width_m):
+            pass
+
+    force = np.array([1.0, 0.0, 0.0])
+    through_tcp = np.concatenate([force, np.cross(-np.array(_FlangeRobot.wrench_point_in_tcp), force)])
+    f, m = _FlangeRobot(through_tcp).contact_wrench_world()
+    np.testing.assert_allclose(f, geo.quat_to_mat(DOWN) @ force)
+    np.testing.assert_allclose(m, 0.0, atol=1e-12)
+    _, m = _FlangeRobot([0.0, 0.0, 0.0, 0.0, 0.0, 0.2]).contact_wrench_world()
+    np.testing.assert_allclose(m, 0.2 * AXIS, atol=1e-12)  # gripper +z is the approach axis
