@@ -247,3 +247,23 @@ def test_a_policy_pushing_into_the_board_stays_under_the_force_limit(usb_env):
     assert r.max_contact_force_n > 1.0, "it pressed on the board"
     assert r.max_contact_force_n <= 5.5 and r.max_wrist_force_n <= 5.5
     assert seen["force"] <= 5.5
+
+
+def test_cli_no_torsion_limit_turns_it_off_and_names_the_run():
+    import argparse
+
+    from trantac.cli.eval import build_config, register
+    from trantac.cli.eval_exp1 import build_exp1_config, register_exp1
+    from trantac.evaluation.exp1_run import row_label, run_name
+
+    parser = argparse.ArgumentParser()
+    register_exp1(parser.add_subparsers())
+    args = ["exp1", "--task", "usb", "--policy", "p"]
+    plain, off = (build_exp1_config(parser.parse_args(a)) for a in (args, [*args, "--no-torsion-limit"]))
+    assert plain.loop_for(True, False).torsion.enabled and not off.loop_for(True, False).torsion.enabled
+    assert run_name("trantac", off) == "trantac_usb_no_torsion_limit" and "no torsion limit" in row_label("trantac", off)
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = ["eval", "exp2", "--policy", "p"]
+    assert build_config(parser.parse_args(args)).loop.torsion.enabled
+    assert not build_config(parser.parse_args([*args, "--no-torsion-limit"])).loop.torsion.enabled

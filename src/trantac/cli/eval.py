@@ -51,6 +51,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--tilt-dead-band", type=float, help="tilt guard dead band, rad (default 0.035)")
     e.add_argument("--settle-hold", type=float, help="hold the hand still sideways for this many s after "
                    "the first touch (runtime/settle.py; default 1.0; 0 turns it off; 0.125-1.0 were measured)")
+    e.add_argument("--no-torsion-limit", action="store_true", help="without the torsion limit "
+                   "(runtime/torsion.py): to measure what it does, never to deploy")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
     e.add_argument("--record", metavar="FILE.rrd", help="first record the protocol's first rollouts of --policy "
                    "to this rerun file (extra viz; open it with `rerun FILE.rrd`): IMU, image, pose, wrench, chunks")
@@ -71,13 +73,15 @@ def build_config(args):
     from trantac.runtime import EnsembleConfig, LoopConfig
     from trantac.runtime.settle import SettleConfig
     from trantac.runtime.tilt import TiltGuardConfig
+    from trantac.runtime.torsion import TorsionConfig
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
     ens = EnsembleConfig(enabled=not args.no_ensemble, **({} if args.ensemble_m is None else {"m": args.ensemble_m}))
     band = {} if args.tilt_dead_band is None else {"dead_band_rad": args.tilt_dead_band}
     guard = TiltGuardConfig(enabled=not args.no_tilt_guard, **band)
     loop = LoopConfig(latency=latency, policy_hz=args.policy_hz, ensemble=ens, interpolation=args.interpolation, tilt_guard=guard,
-                      settle=SettleConfig.from_hold(args.settle_hold))
+                      settle=SettleConfig.from_hold(args.settle_hold),
+                      torsion=TorsionConfig(enabled=not args.no_torsion_limit))
     objects = tuple(args.objects.split(",")) if args.objects else OBJECTS
     deltas = tuple(float(d) for d in args.deltas.split(","))
     seeds = {} if args.seed_base is None else {"seed_base": args.seed_base}

@@ -46,6 +46,8 @@ def register_exp1(esub: argparse._SubParsersAction) -> None:
     e.add_argument("--gripper-latch", action="store_true", help="close the gripper only after 3 policy calls "
                    "in a row ask for it, then keep it closed (runtime/gripper_latch.py; reads no sensor, so "
                    "every row may have it)")
+    e.add_argument("--no-torsion-limit", action="store_true", help="without the torsion limit "
+                   "(runtime/torsion.py): to measure what it does, never to deploy")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
     e.set_defaults(func=run_exp1_cli)
 
@@ -54,9 +56,11 @@ def build_exp1_config(args):
     import dataclasses
 
     from trantac.evaluation.exp1_protocol import EXP1_SEED_BASE, Exp1Config, exp1_loop
+    from trantac.runtime.torsion import TorsionConfig
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
-    loop = dataclasses.replace(exp1_loop(), latency=latency, policy_hz=args.policy_hz)
+    loop = dataclasses.replace(exp1_loop(), latency=latency, policy_hz=args.policy_hz,
+                               torsion=TorsionConfig(enabled=not args.no_torsion_limit))
     duration = {} if args.max_duration is None else {"max_duration_s": args.max_duration}
     cfg = Exp1Config(task=args.task, rollouts=args.rollouts,
                      seed_base=EXP1_SEED_BASE if args.seed_base is None else args.seed_base,

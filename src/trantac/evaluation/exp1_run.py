@@ -61,7 +61,7 @@ class Exp1Run:
 
 def run_name(variant: str, cfg: Exp1Config) -> str:
     """<variant>_<task>, with _imu_zeroed, _no_aids or _tilt_guard (turned on), _latch,
-    _ft<K> and _<H>hz (calls per second other than 12) where they apply."""
+    _ft<K>, _<H>hz (calls per second other than 12) and _no_torsion_limit where they apply."""
     name = f"{variant}_{cfg.task}"
     if cfg.imu_zeroed:
         name += "_imu_zeroed"
@@ -75,6 +75,8 @@ def run_name(variant: str, cfg: Exp1Config) -> str:
         name += f"_ft{cfg.ft_noise_scale:g}"
     if cfg.loop.policy_hz != 12.0:
         name += f"_{cfg.loop.policy_hz:g}hz"
+    if not cfg.loop.torsion.enabled:
+        name += "_no_torsion_limit"
     return name
 
 
@@ -84,7 +86,8 @@ def row_label(variant: str, cfg: Exp1Config) -> str:
     tags = [t for t, on in (("imu_zeroed", cfg.imu_zeroed), ("no_aids", not cfg.aids), ("tilt guard", guard),
                             ("gripper latch", cfg.loop.gripper_latch.enabled),
                             (f"ft x{cfg.ft_noise_scale:g}", cfg.ft_noise_scale != 1.0),
-                            (f"{cfg.loop.policy_hz:g} Hz", cfg.loop.policy_hz != 12.0)) if on]
+                            (f"{cfg.loop.policy_hz:g} Hz", cfg.loop.policy_hz != 12.0),
+                            ("no torsion limit", not cfg.loop.torsion.enabled)) if on]
     return variant + ("/" + ", ".join(tags) if tags else "")
 
 
