@@ -69,6 +69,24 @@ def test_a_closed_hand_closes_early_on_every_open_frame_and_an_open_one_opens_wh
         replay_episodes(FixedGripper(0.0), ds, lead=0)
 
 
+class TurnedHand(FixedGripper):
+    """The same, with the hand turned 10 degrees about the approach axis."""
+
+    def predict_chunk(self):
+        from trantac.geometry import axis_angle_to_quat, quat_to_rot6d
+
+        chunk = super().predict_chunk()
+        chunk[:, 3:9] = quat_to_rot6d(axis_angle_to_quat([0.0, 0.0, 1.0], np.radians(10.0)))
+        return chunk
+
+
+def test_the_orientation_error_is_the_angle_between_the_hands(store):
+    ds = WindowDataset(store, images=False)
+    assert summarize(replay_episodes(FixedGripper(0.0), ds))["rotation_error_deg"]["max"] == pytest.approx(0.0, abs=1e-3)
+    turned = summarize(replay_episodes(TurnedHand(0.0), ds))["rotation_error_deg"]
+    assert turned["median"] == pytest.approx(10.0, abs=1e-3) and turned["max"] == pytest.approx(10.0, abs=1e-3)
+
+
 def test_the_command_writes_its_summary_and_plots_and_refuses_bad_input(store, tmp_path, capsys):
     from trantac.policy import make_config
     from trantac.training import TrainConfig, Trainer

@@ -69,7 +69,8 @@ def run_offline_cli(args: argparse.Namespace) -> int:
     print(f"{summary['episodes']} episodes, {summary['frames']} frames: position error median "
           f"{summary['position_error_mm']['median']:.2f} mm (p90 {summary['position_error_mm']['p90']:.2f}), "
           f"at the chunk's end {summary['chunk_end_error_mm']['median']:.2f} mm "
-          f"(p90 {summary['chunk_end_error_mm']['p90']:.2f})")
+          f"(p90 {summary['chunk_end_error_mm']['p90']:.2f}); orientation error median "
+          f"{summary['rotation_error_deg']['median']:.2f} deg (p90 {summary['rotation_error_deg']['p90']:.2f})")
     print(f"  closes early on {c['frames']} of {c['of']} open frames; opens early on {o['frames']} of "
           f"{o['of']} holding frames")
     print(f"  written to {out / 'offline.json'} and {min(len(eps), max(args.plots, 0))} plot(s)")

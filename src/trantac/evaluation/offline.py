@@ -10,6 +10,8 @@ What it reports, per episode and over all of them:
 - `position_error_mm`: the chunk's first target against the demonstration's (median, p90);
 - `chunk_end_error_mm`: its last target (Ta frames ahead, 2/3 s at the cpu preset) against
   where the demonstration was sent then: whether it plans the way the demonstration went;
+- `rotation_error_deg`: the angle between the chunk's first orientation and the
+  demonstration's (a hand turned against a held part loads it in torsion);
 - `early_close`: the share of frames more than `lead` frames before the demonstration
   closes the gripper on which the policy's chunk would close it (the mean commanded
   opening of its first `lead` rows below half the demonstration's open width: what
@@ -30,6 +32,7 @@ class OfflineEpisode:
     index: int
     position_error_mm: np.ndarray  # (T,) chunk row 0 against the demonstrated target
     chunk_end_error_mm: np.ndarray  # (T,) the chunk's last row against the demonstrated target then
+    rotation_error_deg: np.ndarray  # (T,) chunk row 0's orientation against the demonstrated one
     gripper_demo: np.ndarray  # (T,) m, the demonstrated command
     gripper_policy: np.ndarray  # (T,) m, the mean of the chunk's first `lead` rows
     z_demo: np.ndarray  # (T,) m
@@ -58,6 +61,14 @@ def _early(commanded: np.ndarray, demo: np.ndarray, lead: int, closing: bool) ->
     return int(np.sum(steady & wrong)), int(np.sum(steady))
 
 
+def _angle_deg(a6: np.ndarray, b6: np.ndarray) -> float:
+    """The angle (deg) between two orientations given as 6D rotations."""
+    from trantac.geometry import rot6d_to_mat
+
+    r = rot6d_to_mat(np.asarray(a6, dtype=np.float64)).T @ rot6d_to_mat(np.asarray(b6, dtype=np.float64))
+    return float(np.degrees(np.arccos(np.clip(0.5 * (np.trace(r) - 1.0), -1.0, 1.0))))
+
+
 def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> list[OfflineEpisode]:
     """runner: a trantac.policy.PolicyRunner; dataset: a WindowDataset built for its config."""
     from tqdm import tqdm
@@ -67,7 +78,7 @@ def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> l
     out = []
     for lo, hi in tqdm(dataset.episode_ranges(), desc="offline", unit="ep", disable=not progress):
         runner.reset()
-        err, end, gd, gp, zd, zp = [], [], [], [], [], []
+        err, end, rot, gd, gp, zd, zp = [], [], [], [], [], [], []
         index = None
         for i in range(lo, hi):
             s = dataset[i]
@@ -76,12 +87,14 @@ def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> l
             chunk = runner.predict_chunk()
             err.append(1e3 * float(np.linalg.norm(chunk[0, :3] - s["action"][0, :3])))
             end.append(1e3 * float(np.linalg.norm(chunk[-1, :3] - s["action"][-1, :3])))
+            rot.append(_angle_deg(chunk[0, 3:9], s["action"][0, 3:9]))
             gd.append(float(s["action"][0, 9]))
             gp.append(float(chunk[:lead, 9].mean()))
             zd.append(float(s["action"][0, 2]))
             zp.append(float(chunk[0, 2]))
         gd_a, gp_a = np.array(gd), np.array(gp)
-        out.append(OfflineEpisode(index, np.array(err), np.array(end), gd_a, gp_a, np.array(zd), np.array(zp),
+        out.append(OfflineEpisode(index, np.array(err), np.array(end), np.array(rot), gd_a, gp_a, np.array(zd),
+                                  np.array(zp),
                                   _early(gp_a, gd_a, lead, True), _early(gp_a, gd_a, lead, False)))
     return out
 
@@ -89,6 +102,7 @@ def replay_episodes(runner, dataset, lead: int = 8, progress: bool = False) -> l
 def summarize(episodes: list[OfflineEpisode]) -> dict:
     err = np.concatenate([e.position_error_mm for e in episodes])
     end = np.concatenate([e.chunk_end_error_mm for e in episodes])
+    rot = np.concatenate([e.rotation_error_deg for e in episodes])
     close = np.sum([e.early_close for e in episodes], axis=0)
     open_ = np.sum([e.early_open for e in episodes], axis=0)
     share = lambda k: None if k[1] == 0 else round(float(k[0] / k[1]), 4)  # noqa: E731
@@ -97,6 +111,9 @@ def summarize(episodes: list[OfflineEpisode]) -> dict:
                                   "p90": round(float(np.percentile(err, 90)), 3)},
             "chunk_end_error_mm": {"median": round(float(np.median(end)), 3),
                                    "p90": round(float(np.percentile(end, 90)), 3)},
+            "rotation_error_deg": {"median": round(float(np.median(rot)), 3),
+                                   "p90": round(float(np.percentile(rot, 90)), 3),
+                                   "max": round(float(np.max(rot)), 3)},
             "early_close": {"frames": int(close[0]), "of": int(close[1]), "share": share(close)},
             "early_open": {"frames": int(open_[0]), "of": int(open_[1]), "share": share(open_)}}
 
