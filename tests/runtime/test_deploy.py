@@ -173,3 +173,26 @@ def test_bench_path_end_to_end_on_faked_vendors_and_an_emulated_imu_stream(tmp_p
     names = [n for n, _ in fv.CALLS]
     assert names[-1] in ("Robot.Stop", "pipeline.stop") and "Robot.Stop" in names and "pipeline.stop" in names
     assert res.safe_stop_error is None and res.stopped_by == "duration", res.stopped_by
+
+
+def test_the_tare_check_refuses_a_torsion_the_limit_would_act_on():
+    from types import SimpleNamespace
+
+    from trantac.runtime import LoopConfig
+    from trantac.runtime.deploy_checks import tare_check
+
+    class _Robot:
+        tared = True
+        wrench_point_in_tcp = (0.0, 0.0, -0.12)
+
+        def __init__(self, w):
+            self.w = w
+
+        def wrench(self):
+            return np.asarray(self.w, float)
+
+    loop_cfg = LoopConfig()
+    bench = lambda w: SimpleNamespace(backend=SimpleNamespace(robot=_Robot(w)))  # noqa: E731
+    assert tare_check(bench([0.1, 0.0, 0.0, 0.0, 0.0, 0.01]), DeployConfig(), loop_cfg).ok
+    bad = tare_check(bench([0.0, 0.0, 0.0, 0.0, 0.0, 0.1]), DeployConfig(), loop_cfg)
+    assert not bad.ok and "torsion" in bad.detail

@@ -3,7 +3,8 @@
   robot ready        the arm reports no fault and takes commands
   tactile stream     a complete, gap-free IMU window from both tips, and fresh
   camera frames      a frame fresher than the watchdog's limit (only for vision policies)
-  F/T tared          the wrist wrench reads ~0 N with the object held in free air
+  F/T tared          the wrist wrench reads ~0 N with the object held in free air, and its
+                     torsion about the tool's axis stays under the torsion limit's setpoint
   workspace box      a box centre is set and the start pose lies inside the box
 """
 
@@ -60,15 +61,24 @@ def camera_check(bench: Bench, loop_cfg: LoopConfig) -> Check:
     return Check("camera frames", True, f"{w}x{h}, newest frame {age * 1e3:.0f} ms old")
 
 
-def tare_check(bench: Bench, cfg: DeployConfig) -> Check:
+def tare_check(bench: Bench, cfg: DeployConfig, loop_cfg: LoopConfig | None = None) -> Check:
     robot = bench.backend.robot
     if not getattr(robot, "tared", True):
         return Check("F/T tared", False, "the wrist sensor was never tared", "restart the command")
-    force = float(np.linalg.norm(np.asarray(robot.wrench(), float)[:3]))
+    w = np.asarray(robot.wrench(), float)
+    force = float(np.linalg.norm(w[:3]))
     if force > cfg.max_tare_force_n:
         return Check("F/T tared", False, f"{force:.2f} N with nothing touching (limit {cfg.max_tare_force_n:g} N)",
                      "lift the object clear of any contact and start again (the sensor tares at connect)")
-    return Check("F/T tared", True, f"{force:.2f} N at rest")
+    # torsion about the TCP's +z (the approach axis), from the same reading
+    point = np.asarray(getattr(robot, "wrench_point_in_tcp", (0.0, 0.0, 0.0)), float)
+    torsion = abs(float(w[5] + np.cross(point, w[:3])[2]))
+    torsion_cfg = None if loop_cfg is None else loop_cfg.torsion
+    if torsion_cfg is not None and torsion_cfg.enabled and torsion > torsion_cfg.setpoint_nm:
+        return Check("F/T tared", False, f"{torsion:.3f} N m of torsion with nothing touching (the torsion limit "
+                     f"turns the hand above {torsion_cfg.setpoint_nm:g} N m)",
+                     "lift the object clear and start again; for a wrench this noisy raise TorsionConfig.limit_nm")
+    return Check("F/T tared", True, f"{force:.2f} N, {torsion:.3f} N m of torsion at rest")
 
 
 def workspace_check(bench: Bench, loop_cfg: LoopConfig) -> Check:
@@ -102,7 +112,7 @@ def run_checklist(bench: Bench, cfg: DeployConfig, loop_cfg: LoopConfig, out=pri
     """Run every check in order, printing each; raise ChecklistFailed at the first failure."""
     wait = 0.0 if cfg.dry_run else cfg.startup_wait_s
     probes = [lambda: robot_check(bench), lambda: tactile_check(bench, loop_cfg),
-              lambda: camera_check(bench, loop_cfg), lambda: tare_check(bench, cfg),
+              lambda: camera_check(bench, loop_cfg), lambda: tare_check(bench, cfg, loop_cfg),
               lambda: workspace_check(bench, loop_cfg)]
     out("start-up checklist:")
     done = []
