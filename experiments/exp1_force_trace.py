@@ -39,6 +39,7 @@ def main() -> None:
     from trantac.evaluation.exp2 import PretrainedPolicy
     from trantac.geometry import quat_angle
     from trantac.policy.policy_dir import load_config
+    from trantac.runtime.robot.base import moment_about_tcp
 
     latency = args.latency if args.latency == "measured" else float(args.latency)
     cfg = Exp1Config(task=args.task, loop=dataclasses.replace(exp1_loop(), latency=latency))
@@ -50,18 +51,14 @@ def main() -> None:
     world = env.unwrapped.world
     rows: list[dict] = []
 
-    def tcp_moment(world) -> np.ndarray:
-        """The true wrist torque moved from the flange to the TCP (gripper frame)."""
-        w = world.true_wrench()
-        return w[3:] + np.cross(np.asarray(world.ft_point_in_tcp), w[:3])
-
     def tick(t: float, lp) -> None:
         cmd = lp.last_command
         p = world.privileged()
+        w = world.true_wrench()
         rows.append({"t": t, "contact_n": float(world.contact_force()), "wrist_n": lp.last_force.tolist(),
                      "hand": lp.robot.ee_pose()[0].tolist(), "command": cmd.pos.tolist(), "quat": cmd.quat.tolist(),
                      "offset": lp.admittance.offset.tolist(),
-                     "torque_nm": world.true_wrench()[3:].tolist(), "moment_tcp_nm": tcp_moment(world).tolist(), "stage": str(p["stage"]), "depth": float(p["depth"])})
+                     "torque_nm": w[3:].tolist(), "moment_tcp_nm": moment_about_tcp(w, world.ft_point_in_tcp).tolist(), "stage": str(p["stage"]), "depth": float(p["depth"])})
 
     result = run_exp1_rollout(env, policy, Exp1Spec(args.task, 0, args.seed), cfg, on_tick=tick)
     print(result)

@@ -17,6 +17,7 @@ import numpy as np
 
 from trantac.runtime.config import LoopConfig
 from trantac.runtime.deploy import Bench, Check, ChecklistFailed, DeployConfig
+from trantac.runtime.robot.base import moment_about_tcp
 
 
 def robot_check(bench: Bench) -> Check:
@@ -71,8 +72,7 @@ def tare_check(bench: Bench, cfg: DeployConfig, loop_cfg: LoopConfig | None = No
         return Check("F/T tared", False, f"{force:.2f} N with nothing touching (limit {cfg.max_tare_force_n:g} N)",
                      "lift the object clear of any contact and start again (the sensor tares at connect)")
     # torsion about the TCP's +z (the approach axis), from the same reading
-    point = np.asarray(getattr(robot, "wrench_point_in_tcp", (0.0, 0.0, 0.0)), float)
-    torsion = abs(float(w[5] + np.cross(point, w[:3])[2]))
+    torsion = abs(float(moment_about_tcp(w, getattr(robot, "wrench_point_in_tcp", (0.0, 0.0, 0.0)))[2]))
     torsion_cfg = None if loop_cfg is None else loop_cfg.torsion
     if torsion_cfg is not None and torsion_cfg.enabled and torsion > torsion_cfg.setpoint_nm:
         return Check("F/T tared", False, f"{torsion:.3f} N m of torsion with nothing touching (the torsion limit "

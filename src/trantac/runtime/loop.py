@@ -248,7 +248,7 @@ class ControlLoop:
                                         cfg.control_dt, gripper=safe.gripper)
         pos = self.admittance.update(guarded, self.last_force, cfg.control_dt, approach,
                                      press_scale=self.tilt_guard.press_scale)
-        quat = self.torsion.update(safe.quat, self.last_moment, cfg.control_dt)
+        quat = self.torsion.update(safe.quat, self.last_moment, cfg.control_dt, approach)
         if self._last_sent is not None:
             # The speed limits hold for the sum too: the admittance's offset can swing by
             # centimetres in a tick when a tilted long peg levers about the hole's edge

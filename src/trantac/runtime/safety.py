@@ -88,14 +88,16 @@ class SafetyFilter:
         n = float(np.linalg.norm(step))
         return last_pos + (step * (max_step / n) if n > max_step else step)
 
-    def limit_turn(self, quat: np.ndarray, last_quat: np.ndarray, dt: float) -> np.ndarray:
-        """Limit the rotation from last_quat to quat to max_angular_speed_rad_s. A turn at
-        the limit itself passes unchanged (the angle's rounding is ~1e-8 rad)."""
+    def limit_turn(self, quat: np.ndarray, last_quat: np.ndarray, dt: float, slack: float = 1e-6) -> np.ndarray:
+        """Limit the rotation from last_quat to quat to max_angular_speed_rad_s; quat itself
+        when it is within. With the default slack a turn at the limit itself passes
+        unchanged (the angle's rounding is ~1e-8 rad): the final command after a target
+        that was limited already."""
         max_ang = self.cfg.max_angular_speed_rad_s * dt
         ang = geo.quat_angle(last_quat, quat)
-        if ang > max_ang * (1.0 + 1e-6):
+        if ang > max_ang * (1.0 + slack):
             return geo.quat_slerp(last_quat, quat, max_ang / ang)
-        return np.asarray(quat, dtype=np.float64)
+        return quat
 
     def limit(self, target: Target, last: Target | None, dt: float) -> Target:
         cfg = self.cfg
@@ -105,10 +107,8 @@ class SafetyFilter:
         quat, width = target.quat, float(np.clip(target.gripper, cfg.gripper_min_m, cfg.gripper_max_m))
         if last is not None:
             pos = self.limit_motion(pos, last.pos, last.quat, dt)
-            max_ang = cfg.max_angular_speed_rad_s * dt
-            if quat is not last.quat and geo.quat_angle(last.quat, quat) > max_ang:
-                ang = geo.quat_angle(last.quat, quat)
-                quat = geo.quat_slerp(last.quat, quat, max_ang / ang)
+            if quat is not last.quat:
+                quat = self.limit_turn(quat, last.quat, dt, slack=0.0)
         if np.any(np.abs(pos - target.pos) > 1e-12) or quat is not target.quat:
             self.clamped_ticks += 1
         return Target(pos, quat, width)

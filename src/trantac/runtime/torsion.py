@@ -99,15 +99,17 @@ class TorsionLimiter:
         self.active_ticks = 0  # ticks where the limiter turned the command
         self.max_torsion_nm = 0.0  # largest |torsion| read at any tick
 
-    def update(self, target_quat: np.ndarray, moment_world: np.ndarray, dt: float) -> np.ndarray:
+    def update(self, target_quat: np.ndarray, moment_world: np.ndarray, dt: float,
+               approach: np.ndarray | None = None) -> np.ndarray:
         """target_quat (4,) wxyz, moment_world (3,) N m about the TCP on the tool, dt s ->
-        the commanded orientation (4,)."""
+        the commanded orientation (4,). approach: target_quat's approach axis in the world,
+        where the caller has it already."""
         cfg = self.cfg
         q = np.asarray(target_quat, dtype=np.float64)
         m = np.asarray(moment_world, dtype=np.float64)
         if not np.all(np.isfinite(m)):
             m = np.zeros(3)  # a broken reading must not turn the arm; hold the offset
-        axis = geo.approach_axis(q)
+        axis = geo.approach_axis(q) if approach is None else np.asarray(approach, dtype=np.float64)
         tau = float(m @ axis)
         mag = abs(tau)
         self.max_torsion_nm = max(self.max_torsion_nm, mag)  # read even when the layer is off

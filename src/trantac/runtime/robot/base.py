@@ -12,6 +12,13 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 
+def moment_about_tcp(wrench: np.ndarray, point_in_tcp) -> np.ndarray:
+    """(3,) the moment (N m) of a wrench (6,) about the TCP, in the wrench's frame, from its
+    torque taken about `point_in_tcp` (m, TCP frame): that torque plus (point - TCP) x force."""
+    w = np.asarray(wrench, dtype=np.float64)
+    return w[3:6] + np.cross(np.asarray(point_in_tcp, dtype=np.float64), w[:3])
+
+
 class RobotError(RuntimeError):
     """The robot refused a command or lost its connection."""
 
@@ -101,9 +108,7 @@ class Robot(ABC):
         _, quat = self.ee_pose()
         rot = single_quat_to_mat(quat)
         w = np.asarray(self.wrench(), dtype=np.float64)
-        # moment about the TCP = moment about the sensor point + (sensor point - TCP) x force
-        moment = w[3:6] + np.cross(np.asarray(self.wrench_point_in_tcp, dtype=np.float64), w[:3])
-        return rot @ w[:3], rot @ moment
+        return rot @ w[:3], rot @ moment_about_tcp(w, self.wrench_point_in_tcp)
 
     def contact_force_world(self) -> np.ndarray:
         """(3,) force on the tool in the world frame (`contact_wrench_world`'s force)."""
